@@ -1,0 +1,1 @@
+"""Robot control: pinocchio kinematics, PBVS, joint moves, gripper."""

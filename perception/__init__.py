@@ -1,0 +1,1 @@
+"""Perception: concurrent workers for detection, body/hand segmentation and GG-CNN grasps."""

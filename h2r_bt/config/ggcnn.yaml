@@ -1,0 +1,86 @@
+# GG-CNN grasp network (issue 6): inference, post-processing, synthetic data, training, evaluation.
+# Every tunable of perception/ggcnn lives here; paths are relative to the repository root.
+
+model:
+  arch: ggcnn                     # ggcnn (62k params, RSS 2018) | ggcnn2 (66k, dilated)
+  input_size: 300                 # px, square network input
+  weights: perception/ggcnn/weights/ggcnn_synth.pt   # shipped weights, loaded by default
+  width_scale: 150.0              # px: the width head predicts width_px / width_scale
+
+preprocess:
+  clip: 1.0                       # m: input = clip(depth - mean(depth), -clip, +clip)  (GG-CNN)
+  inpaint_radius: 1               # px, cv2.inpaint radius for holes (NaN / 0 depth)
+
+postprocess:
+  quality_sigma: 2.0              # px, Gaussian blur on the quality map (GG-CNN post_process_output)
+  angle_sigma: 2.0                # px, on the angle map
+  width_sigma: 1.0                # px, on the width map
+
+detect:
+  min_distance: 20                # px between two local maxima (skimage peak_local_max style)
+  threshold: 0.2                  # minimum quality of a peak
+  jaw_ratio: 0.5                  # jaw size = ratio x opening width when a grasp becomes a rectangle
+
+inference:
+  backend: auto                   # auto | torch | onnxruntime | opencv
+  threads: 2                      # intra-op threads for every backend
+  match_tolerance: 1.0e-4         # an exported backend is used only if it matches torch this closely
+  onnx_opset: 17
+
+evaluation:
+  iou_threshold: 0.25             # Cornell metric: IoU > 0.25 ...
+  angle_threshold_deg: 30.0       # ... and angle within 30 degrees of the same ground-truth rectangle
+  top_k: 1                        # grasps considered per image (the best one)
+
+data:
+  image_size: 300                 # px
+  focal_px: 615.0                 # px, D435 colour focal length at 640x480 (crop is not rescaled)
+  focal_jitter: 0.08              # relative
+  distance: [0.2, 0.7]            # m, camera to background plane along the optical axis
+  camera_tilt_deg: 20.0           # max tilt of the optical axis away from the plane normal
+  object_size: [0.02, 0.20]       # m, longest dimension of the object
+  max_grasp_width: 0.065          # m, objects are made so at least one grasp fits the gripper (0.07 m)
+  grasp_margin: [0.006, 0.014]    # m, each side: opening = object width + 2 x margin
+  float_probability: 0.4          # object held above the background (imaginary-plane look)
+  float_gap: [0.005, 0.08]        # m
+  plane_tilt_deg: 12.0            # max tilt of the background plane
+  bumps: [0, 4]                   # flat ellipsoid bumps on the background (non-flat tables)
+  bump_height: [0.003, 0.02]      # m
+  clutter: [0, 3]                 # distractor objects near the crop edges
+  imaginary_plane_probability: 0.3  # apply the paper's plane clipping (d_obj + 0.08, -0.16)
+  # D435-like depth noise and holes
+  noise_sigma_base: 0.0006        # m
+  noise_sigma_quad: 0.0025        # m per m^2: sigma = base + quad * z^2
+  noise_lowfreq: 0.002            # m, smooth correlated error amplitude
+  quantisation: 0.001             # m (D435 16-bit mm)
+  edge_hole_probability: 0.8      # per image: invalid bands at depth edges (stereo shadow)
+  edge_hole_width: [1, 6]         # px
+  dark_object_probability: 0.2    # per object: dark surface, many missing pixels
+  dark_hole_fraction: [0.2, 0.7]
+  speckle_fraction: [0.0, 0.02]   # random single-pixel dropouts
+  grasp_step_px: 6                # px between ground-truth rectangles along an object's axis
+  round_angles: 12                # rectangles at this many angles for round top views
+  workers: 2                      # parallel generator processes (at most 2 on this machine)
+  train_seed: 1000
+  train_count: 3000
+  test_seed: 900000
+  test_count: 400
+  test_only_families: [pear, hammer, dumbbell]   # never seen in training
+  train_families: [box, cylinder, sphere, ellipsoid, capsule, banana, bottle, can, fruit]
+
+train:
+  seed: 1
+  epochs: 8
+  batch_size: 16
+  learning_rate: 0.001
+  crop: 204                       # px, random training crops (multiple of 12) around the object
+  rotate: true                    # random rotation augmentation
+  zoom: [0.8, 1.0]                # random zoom (crop-and-resize) factor
+  noise_sigma: 0.002              # m, extra Gaussian noise on the input
+  threads: 2
+  val_count: 100                  # held-out images scored after each epoch (subset of test split)
+
+tests:
+  heldout_seed: 424242            # fixed small held-out subset for the accuracy regression test
+  heldout_count: 60
+  accuracy_tolerance: 2.0         # percentage points

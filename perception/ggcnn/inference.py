@@ -1,0 +1,131 @@
+"""``GraspNet``: the grasp worker's entry point to GG-CNN.
+
+    net = GraspNet.load()                     # shipped weights, fastest matching backend
+    maps = net.predict(depth_300)             # GraspMaps(quality, angle, width_px), 300x300
+    best = detect_grasps(maps, top_k=1, mask=object_not_human)[0]
+
+Input: float32 depth in metres, 300x300, already cropped around the object and preprocessed by
+the caller (e.g. the paper's imaginary plane). ``predict`` fills holes (NaN, inf or <= 0) by
+cv2.inpaint and normalises as GG-CNN does: ``clip(depth - mean(depth), -1, 1)`` (metres), so only
+relative depth matters. Width in metres: ``width_px * depth_at_grasp / focal_px``
+(:func:`perception.ggcnn.postprocess.width_px_to_metres`).
+
+There is no random-initialised fallback: missing weights raise :class:`WeightsError`.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from h2r_bt.config import REPO_ROOT, load_config
+from perception.ggcnn.backends import BACKENDS, make_backend, max_difference
+from perception.ggcnn.postprocess import GraspMaps, post_process
+from perception.ggcnn.weights import WeightsError, load_network
+
+
+def default_weights_path(cfg: dict | None = None) -> Path:
+    cfg = cfg or load_config("ggcnn")
+    return (REPO_ROOT / cfg["model"]["weights"]).resolve()
+
+
+def fill_holes(depth: np.ndarray, radius: int = 1) -> np.ndarray:
+    """Inpaint invalid pixels (NaN, inf, <= 0) as the GG-CNN ROS node does; float32 metres out."""
+    depth = np.asarray(depth, np.float32)
+    bad = ~np.isfinite(depth) | (depth <= 0)
+    if not bad.any():
+        return depth
+    if bad.all():
+        raise ValueError("depth image has no valid pixel")
+    # cv2.inpaint works on a scaled copy; the valid pixels are kept exactly.
+    d = np.where(bad, 0.0, depth).astype(np.float32)
+    scale = float(np.abs(d).max()) or 1.0
+    filled = cv2.inpaint((d / scale).astype(np.float32), bad.astype(np.uint8), radius, cv2.INPAINT_NS) * scale
+    return np.where(bad, filled, depth).astype(np.float32)
+
+
+def normalise(depth: np.ndarray, clip: float = 1.0) -> np.ndarray:
+    """GG-CNN's input: ``clip(depth - mean(depth), -clip, clip)``, float32."""
+    return np.clip(depth - depth.mean(), -clip, clip).astype(np.float32)
+
+
+class GraspNet:
+    """A loaded GG-CNN with one inference backend. Use :meth:`load`."""
+
+    def __init__(self, net, backend, cfg: dict, meta: dict, weights: Path):
+        self.net = net
+        self.backend = backend
+        self.cfg = cfg
+        self.meta = meta
+        self.weights = weights
+        self.size = int(cfg["model"]["input_size"])
+
+    @classmethod
+    def load(cls, weights: str | Path | None = None, backend: str = "auto", cfg: dict | None = None) -> "GraspNet":
+        """Load ``weights`` (default: the shipped file from ``ggcnn.yaml``) on ``backend``.
+
+        ``auto`` tries ONNX Runtime, then OpenCV DNN, keeping the first whose outputs match torch
+        within ``inference.match_tolerance`` on a probe image, else torch.
+        """
+        cfg = cfg or load_config("ggcnn")
+        path = Path(weights) if weights is not None else default_weights_path(cfg)
+        if weights is None and not path.is_file():
+            raise WeightsError(
+                f"{path}: shipped GG-CNN weights missing; train them with "
+                f"`h2r train-ggcnn --out {cfg['model']['weights']}` or pass weights=/--weights")
+        net, meta = load_network(path)
+        inf = cfg["inference"]
+        size = int(cfg["model"]["input_size"])
+        threads = int(inf["threads"])
+        names = ("onnxruntime", "opencv", "torch") if backend == "auto" else (backend,)
+        if backend != "auto" and backend not in BACKENDS:
+            raise ValueError(f"unknown backend '{backend}' (known: auto, {', '.join(BACKENDS)})")
+        reference = make_backend("torch", net, threads, size)
+        probe = normalise(np.random.default_rng(0).uniform(0.3, 0.5, (1, 1, size, size)).astype(np.float32))
+        ref_out = reference(probe)
+        chosen = None
+        for name in names:
+            if name == "torch":
+                chosen = reference
+                break
+            try:
+                b = make_backend(name, net, threads, size, int(inf["onnx_opset"]))
+            except Exception:  # noqa: BLE001 - an unavailable exporter/runtime falls through
+                if backend != "auto":
+                    raise
+                continue
+            diff = max_difference(ref_out, b(probe))
+            if diff <= float(inf["match_tolerance"]):
+                chosen = b
+                break
+            if backend != "auto":
+                raise ValueError(f"backend {name} differs from torch by {diff:.2e} > tolerance")
+        return cls(net, chosen, cfg, meta, path)
+
+    @property
+    def backend_name(self) -> str:
+        return self.backend.name
+
+    def raw(self, depth_300: np.ndarray):
+        """The four raw head outputs (quality, cos 2θ, sin 2θ, width/150) for one depth image."""
+        d = np.asarray(depth_300, np.float32)
+        if d.shape != (self.size, self.size):
+            raise ValueError(f"GG-CNN input must be {self.size}x{self.size}, got {d.shape}")
+        d = fill_holes(d, int(self.cfg["preprocess"]["inpaint_radius"]))
+        x = normalise(d, float(self.cfg["preprocess"]["clip"]))[None, None]
+        return self.backend(np.ascontiguousarray(x))
+
+    def predict(self, depth_300: np.ndarray) -> GraspMaps:
+        """Post-processed :class:`GraspMaps` for a 300x300 float32 depth image in metres."""
+        pp = self.cfg["postprocess"]
+        return post_process(*self.raw(depth_300), width_scale=float(self.cfg["model"]["width_scale"]),
+                            quality_sigma=float(pp["quality_sigma"]), angle_sigma=float(pp["angle_sigma"]),
+                            width_sigma=float(pp["width_sigma"]))
+
+    def timed_predict(self, depth_300: np.ndarray) -> tuple[GraspMaps, float]:
+        t = time.perf_counter()
+        maps = self.predict(depth_300)
+        return maps, time.perf_counter() - t

@@ -1,0 +1,85 @@
+# ROS 2 bridge (h2r_bt/ros2/): topics, QoS, joint names, rates. Standard messages only.
+# Defaults match franka_ros2 (ros2_control) + realsense2_camera (aligned depth) on a Panda;
+# the sim bridge (`h2r ros sim`) publishes and serves the same names, so `h2r ros run` talks to
+# either without changes. Every QoS entry: {depth: N, reliability: reliable|best_effort,
+# durability: volatile|transient_local}.
+
+nodes:
+  executive: h2r_executive        # `h2r ros run`: Ros2Robot + Ros2Camera + Ros2Clock
+  sim: h2r_sim_bridge             # `h2r ros sim`
+  perception: h2r_perception      # `h2r ros perceive`
+
+camera:
+  topics:
+    color: /camera/camera/color/image_raw                       # sensor_msgs/Image rgb8|bgr8
+    depth: /camera/camera/aligned_depth_to_color/image_raw      # sensor_msgs/Image 16UC1 mm | 32FC1 m
+    camera_info: /camera/camera/color/camera_info               # sensor_msgs/CameraInfo (K)
+  qos:
+    image: {depth: 5, reliability: best_effort, durability: volatile}
+    camera_info: {depth: 5, reliability: reliable, durability: volatile}
+  sync:
+    tolerance_s: 0.020            # colour/depth stamps closer than this are one frame
+    queue: 10                     # unpaired messages kept per stream (oldest dropped)
+  depth_16uc1_scale: 0.001        # m per unit of 16UC1 depth (RealSense: millimetres)
+  frame_id: camera_color_optical_frame
+  # Where T_base_camera comes from:
+  #   forward_kinematics: T_base_hand(q at the frame's stamp) @ robot.yaml camera_mount.T_hand_camera,
+  #                       q from the joint states Ros2Robot receives (eye-in-hand; needs no tf2)
+  #   topic:              geometry_msgs/PoseStamped on pose.topic (header.frame_id = base)
+  pose:
+    source: forward_kinematics
+    topic: /h2r/camera_pose
+    qos: {depth: 20, reliability: reliable, durability: volatile}
+    tolerance_s: 0.050            # a pose this far from the frame's stamp at most
+    history: 200                  # stamped poses / joint states kept for the lookup
+
+robot:
+  arm_joints: [panda_joint1, panda_joint2, panda_joint3, panda_joint4,
+               panda_joint5, panda_joint6, panda_joint7]
+  finger_joints: [panda_finger_joint1, panda_finger_joint2]   # width = sum of both positions
+  topics:
+    # Every JointState topic is read; joints are matched by name (arm and fingers may come apart).
+    joint_states: [/joint_states, /franka_gripper/joint_states]
+    error: /h2r/robot_error                                      # std_msgs/String "kind: message", "" = cleared
+    external_wrench: /franka_robot_state_broadcaster/external_wrench_in_base_frame  # WrenchStamped
+    velocity_command: /joint_velocity_controller/commands        # Float64MultiArray, 7 rad/s
+    gripper_command: /h2r/gripper_command                        # Float64MultiArray [width m, speed m/s, force N]
+  recover_service: /h2r/recover                                  # std_srvs/Trigger
+  recover_timeout_s: 5.0
+  qos:
+    joint_states: {depth: 10, reliability: reliable, durability: volatile}
+    error: {depth: 1, reliability: reliable, durability: transient_local}
+    external_wrench: {depth: 10, reliability: best_effort, durability: volatile}
+    command: {depth: 1, reliability: reliable, durability: volatile}
+  watchdog:
+    max_age_s: 0.25               # arm joint states older than this (wall time) -> error 'communication'
+    period_s: 0.05                # how often the watchdog looks
+
+clock:
+  use_sim_time: false             # true: the node clock follows /clock (the sim bridge publishes it)
+
+sim:
+  # `h2r ros sim`: the MuJoCo world behind the same topics as the real robot.
+  step_s: 0.01                    # sim time advanced per loop iteration (100 Hz, the servo rate)
+  real_time_factor: 1.0           # 1.0 = real time, 0 = as fast as it can
+  joint_state_rate_hz: 100.0
+  camera_rate_hz: 30.0
+  clock_rate_hz: 100.0
+  command_timeout_s: 0.2          # no velocity command for this long (sim time) -> zero velocity
+  publish_camera_pose: true       # also publish T_base_camera on camera.pose.topic
+  depth_encoding: 32FC1           # 32FC1 (m) or 16UC1 (mm)
+  color_encoding: rgb8            # rgb8 or bgr8
+  base_frame: panda_link0
+  clock_qos: {depth: 10, reliability: best_effort, durability: volatile}
+  image_qos: {depth: 5, reliability: reliable, durability: volatile}
+
+run:
+  wait_for_data_s: 10.0           # `h2r ros run` waits this long (wall) for joint states and a frame
+  spin_threads: 2                 # executor threads spinning the executive node
+
+perception:
+  # `h2r ros perceive`: the perception workers on another machine, fed by the camera topics.
+  result_topic: /h2r/perception   # std_msgs/String, JSON of the stamped results
+  grasp_topic: /h2r/grasp         # geometry_msgs/PoseStamped, the selected grasp in the base frame
+  qos: {depth: 10, reliability: reliable, durability: volatile}
+  rate_hz: 30.0

@@ -1,0 +1,88 @@
+"""One rclpy node in its own context, spun by background executor threads.
+
+Each :class:`RosNode` owns an ``rclpy.Context`` (so several bridges, or tests, live side by side
+in one process and shut down cleanly) and a multi-threaded executor spinning in a daemon thread:
+subscription callbacks run there, the caller's thread (the tree) only reads the ports' locked
+snapshots and publishes. ``use_sim_time`` makes the node clock follow ``/clock``.
+"""
+
+from __future__ import annotations
+
+import threading
+from typing import Optional, Sequence
+
+import rclpy
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from h2r_bt.config import load_config
+from h2r_bt.errors import H2RError
+
+_RELIABILITY = {"reliable": ReliabilityPolicy.RELIABLE, "best_effort": ReliabilityPolicy.BEST_EFFORT}
+_DURABILITY = {"volatile": DurabilityPolicy.VOLATILE, "transient_local": DurabilityPolicy.TRANSIENT_LOCAL}
+
+
+def load_ros2_config(overrides: Sequence[str] = ()) -> dict:
+    """``h2r_bt/config/ros2.yaml`` with ``key.path=value`` overrides applied."""
+    return load_config("ros2", overrides)
+
+
+def qos(spec: dict) -> QoSProfile:
+    """``{depth, reliability, durability}`` from the config -> a keep-last QoSProfile."""
+    try:
+        return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=int(spec["depth"]),
+                          reliability=_RELIABILITY[spec["reliability"]],
+                          durability=_DURABILITY[spec["durability"]])
+    except KeyError as exc:
+        raise H2RError(f"ros2.yaml: QoS {dict(spec)} needs depth, reliability "
+                       f"({'|'.join(_RELIABILITY)}), durability ({'|'.join(_DURABILITY)}); "
+                       f"bad or missing {exc}") from None
+
+
+class RosNode:
+    """An rclpy node with its own context and executor thread(s). Use as a context manager or
+    call :meth:`close`."""
+
+    def __init__(self, name: str, *, use_sim_time: bool = False, threads: int = 2,
+                 domain_id: Optional[int] = None, args: Optional[list[str]] = None):
+        self.context = rclpy.Context()
+        rclpy.init(args=args, context=self.context, domain_id=domain_id)
+        try:
+            self.node = Node(name, context=self.context, parameter_overrides=[
+                Parameter("use_sim_time", Parameter.Type.BOOL, bool(use_sim_time))])
+            self.executor = MultiThreadedExecutor(num_threads=int(threads), context=self.context)
+            self.executor.add_node(self.node)
+        except Exception:
+            rclpy.try_shutdown(context=self.context)
+            raise
+        self._thread = threading.Thread(target=self._spin, name=f"ros2-{name}", daemon=True)
+        self._thread.start()
+        self._closed = False
+
+    def _spin(self) -> None:
+        try:
+            self.executor.spin()
+        except (ExternalShutdownException, rclpy.executors.ShutdownException):
+            pass
+
+    @property
+    def ok(self) -> bool:
+        return not self._closed and self.context.ok()
+
+    def close(self) -> None:
+        """Stop spinning, destroy the node, shut the context down (idempotent)."""
+        if self._closed:
+            return
+        self._closed = True
+        self.executor.shutdown(timeout_sec=2.0)
+        self._thread.join(timeout=2.0)
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)
+
+    def __enter__(self) -> "RosNode":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

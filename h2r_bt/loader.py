@@ -549,8 +549,11 @@ def _build_node(node: NodeDesc, ctx: registry.Context):
     spec = node.spec
     params = resolved_params(node)
     if node.category == "leaf":
-        if issubclass(spec.cls, registry.H2RBehaviour):
+        style = spec.context_style
+        if style == "h2r":
             b = spec.cls(node.name, params=params, ctx=ctx, keys=node.remap)
+        elif style == "kwargs+remap":
+            b = spec.cls(name=node.name, remap=dict(node.remap), **params)
         else:
             b = spec.cls(name=node.name, **params)
     else:

@@ -69,10 +69,15 @@ written"::
     provide_keys(["perception/detection", "robot/state"], provider="runner",
                  doc="written by the per-tick gatherer before the tree ticks")
 
-Plain py_trees classes
+Other py_trees classes
 ----------------------
 A class that does not subclass :class:`H2RBehaviour` is constructed as ``cls(name=name,
-**params)``; it gets no context and cannot take part in key remapping.
+remap={declared: actual}, **params)`` when its ``__init__`` takes ``remap``, else as
+``cls(name=name, **params)`` (no remapping then). It gets its context through py_trees'
+``setup(**kwargs)``: whatever the runner passes to :meth:`h2r_bt.executive.Executive.setup`
+(e.g. ``exe.setup(context=my_context)``) reaches every node's ``setup``. Such a class may
+declare ``PARAMS = {name: (type, default, doc)}`` (default None: required), ``READS`` and
+``WRITES`` as class attributes and register with just ``@register_behaviour("Name")``.
 
 Discovery
 ---------
@@ -86,6 +91,7 @@ from __future__ import annotations
 import difflib
 import importlib
 import importlib.util
+import inspect
 import re
 from dataclasses import dataclass, field
 from types import SimpleNamespace
@@ -229,6 +235,14 @@ class NodeSpec:
     doc: str
     module: str
 
+    @property
+    def context_style(self) -> str:
+        """How the loader constructs it: "h2r" (``cls(name, params=, ctx=, keys=)``),
+        "kwargs+remap" (``cls(name=, remap=, **params)``) or "kwargs" (``cls(name=, **params)``)."""
+        if issubclass(self.cls, H2RBehaviour):
+            return "h2r"
+        return "kwargs+remap" if _accepts_remap(self.cls) else "kwargs"
+
     def param(self, name: str) -> Optional[Param]:
         for p in self.params:
             if p.name == name:
@@ -293,32 +307,58 @@ def _check_key_decl(type_name: str, key: str, params: Sequence[Param]) -> str:
     return normalise_key(key)
 
 
+def _accepts_remap(cls: type) -> bool:
+    try:
+        return "remap" in inspect.signature(cls.__init__).parameters
+    except (TypeError, ValueError):
+        return False
+
+
+def _params_from_class(type_name: str, cls: type) -> tuple:
+    """``PARAMS = {name: (type, default, doc)}`` (default None: required) -> Params."""
+    out = []
+    for pname, entry in getattr(cls, "PARAMS", {}).items():
+        if not isinstance(entry, tuple) or len(entry) not in (2, 3):
+            raise TypeError(f"{type_name}: PARAMS['{pname}'] must be (type, default, doc)")
+        typ, default = entry[0], entry[1]
+        pdoc = entry[2] if len(entry) == 3 else ""
+        out.append(Param(pname, typ, REQUIRED if default is None else default, pdoc))
+    return tuple(out)
+
+
 def register_behaviour(
     type_name: str,
-    params: Iterable[Param] = (),
-    reads: Iterable[str] = (),
-    writes: Iterable[str] = (),
+    params: Optional[Iterable[Param]] = None,
+    reads: Optional[Iterable[str]] = None,
+    writes: Optional[Iterable[str]] = None,
     doc: Optional[str] = None,
 ) -> Callable[[type], type]:
     """Class decorator: make ``cls`` available to tree files as ``type: <type_name>``.
 
+    ``params``/``reads``/``writes`` left out are taken from the class attributes ``PARAMS``
+    (``{name: (type, default, doc)}``, default None meaning required), ``READS`` and ``WRITES``
+    when the class has them, so a class that already declares these registers with just
+    ``@register_behaviour("Name")``.
+
     Registering the same name twice from different classes is an error (two engineers picked
     the same name); re-registering the same class (module reload) replaces it.
     """
-    params = tuple(params)
-    names = [p.name for p in params]
-    if len(set(names)) != len(names):
-        raise TypeError(f"{type_name}: duplicate parameter names {names}")
     if not re.match(r"^[A-Za-z_][A-Za-z0-9_]*$", type_name):
         raise TypeError(f"invalid node type name {type_name!r}")
-    reads_t = tuple(_check_key_decl(type_name, k, params) for k in reads)
-    writes_t = tuple(_check_key_decl(type_name, k, params) for k in writes)
+    if type_name in RESERVED_TYPES:
+        raise TypeError(f"{type_name}: the name is reserved for a composite or decorator")
 
     def decorate(cls: type) -> type:
         if not (isinstance(cls, type) and issubclass(cls, py_trees.behaviour.Behaviour)):
             raise TypeError(f"{type_name}: {cls!r} is not a py_trees Behaviour class")
-        if type_name in RESERVED_TYPES:
-            raise TypeError(f"{type_name}: the name is reserved for a composite or decorator")
+        ps = tuple(params) if params is not None else _params_from_class(type_name, cls)
+        names = [p.name for p in ps]
+        if len(set(names)) != len(names):
+            raise TypeError(f"{type_name}: duplicate parameter names {names}")
+        rs = reads if reads is not None else getattr(cls, "READS", ())
+        ws = writes if writes is not None else getattr(cls, "WRITES", ())
+        reads_t = tuple(_check_key_decl(type_name, k, ps) for k in rs)
+        writes_t = tuple(_check_key_decl(type_name, k, ps) for k in ws)
         old = _NODES.get(type_name)
         if old is not None and (old.module, old.cls.__qualname__) != (cls.__module__, cls.__qualname__):
             raise TypeError(
@@ -327,7 +367,7 @@ def register_behaviour(
             )
         text = doc if doc is not None else (cls.__doc__ or "").strip().split("\n\n")[0]
         _NODES[type_name] = NodeSpec(
-            type_name, cls, params, reads_t, writes_t, " ".join(text.split()), cls.__module__
+            type_name, cls, ps, reads_t, writes_t, " ".join(text.split()), cls.__module__
         )
         cls.node_type = type_name
         return cls

@@ -105,6 +105,11 @@ def _declared(node: NodeDesc, which: str) -> list:
 
 def _check_remap(node: NodeDesc, errors: list) -> None:
     declared = set(_declared(node, "reads")) | set(_declared(node, "writes"))
+    if node.remap and node.spec.context_style == "kwargs":
+        key = next(iter(node.remap))
+        errors.append(LocatedError(node.remap_locations[key],
+                                   f"{_label(node)} does not support remapping its keys"))
+        return
     for key in node.remap:
         if key not in declared:
             have = ", ".join(sorted(declared)) or "none"

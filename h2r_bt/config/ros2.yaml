@@ -47,7 +47,7 @@ robot:
   recover_service: /h2r/recover                                  # std_srvs/Trigger
   recover_timeout_s: 5.0
   qos:
-    joint_states: {depth: 10, reliability: reliable, durability: volatile}
+    joint_states: {depth: 50, reliability: reliable, durability: volatile}
     error: {depth: 1, reliability: reliable, durability: transient_local}
     external_wrench: {depth: 10, reliability: best_effort, durability: volatile}
     command: {depth: 1, reliability: reliable, durability: volatile}

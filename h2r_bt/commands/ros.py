@@ -1,0 +1,66 @@
+"""``h2r ros``: the ROS 2 bridge from the command line.
+
+- ``h2r ros sim --scenario NAME [--seed N]``: the MuJoCo world behind the robot's topics
+  (camera, joint states, errors, /clock; velocity/gripper commands; recovery service);
+- ``h2r ros run TREE [--set K=V]``: a tree against the ROS 2 ports (robot, camera, clock);
+- ``h2r ros topics``: the topic table of ``ros2.yaml`` (after ``--ros`` overrides).
+
+``--ros key.path=value`` overrides ``h2r_bt/config/ros2.yaml`` for one run (e.g.
+``--ros clock.use_sim_time=true``). rclpy is imported only when a subcommand runs, so ``h2r``
+works without ROS installed.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from h2r_bt.errors import H2RError
+
+NAME = "ros"
+HELP = "ROS 2 bridge: serve the sim on ROS topics, run a tree on ROS ports, list topics"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    sub = parser.add_subparsers(dest="ros_command", metavar="ROS_COMMAND")
+
+    sim = sub.add_parser("sim", help="run a scenario's world in real time behind ROS 2 topics")
+    sim.add_argument("--scenario", required=True, help="scenario name (h2r scenarios lists them)")
+    sim.add_argument("--seed", type=int, default=0, help="world seed (default 0)")
+    sim.add_argument("--duration", type=float, default=None,
+                     help="stop after this many seconds of sim time (default: until Ctrl-C)")
+    sim.add_argument("--fast", action="store_true",
+                     help="as fast as it can (sim.real_time_factor=0)")
+    _ros_overrides(sim)
+
+    run = sub.add_parser("run", help="run a tree against Ros2Robot/Ros2Camera/Ros2Clock")
+    run.add_argument("tree", help="tree file (trees/*.yaml)")
+    run.add_argument("--set", dest="overrides", action="append", default=[], metavar="K=V",
+                     help="tree parameter override, e.g. Main.WaitForObject.timeout_s=10")
+    run.add_argument("--sim-time", action="store_true",
+                     help="follow /clock (clock.use_sim_time=true): use with `h2r ros sim`")
+    run.add_argument("--max-time", type=float, default=None,
+                     help="stop after this many seconds on the ROS clock")
+    run.add_argument("--log", default=None, help="write the JSON-lines tick log here")
+    _ros_overrides(run)
+
+    topics = sub.add_parser("topics", help="print the topics and message types the bridge uses")
+    _ros_overrides(topics)
+
+    parser.set_defaults(_ros_parser=parser)
+
+
+def _ros_overrides(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--ros", dest="ros_overrides", action="append", default=[], metavar="K=V",
+                   help="override h2r_bt/config/ros2.yaml, e.g. sim.real_time_factor=2")
+
+
+def main(args: argparse.Namespace) -> int:
+    if not getattr(args, "ros_command", None):
+        args._ros_parser.print_help()
+        return 2
+    try:
+        from h2r_bt.ros2 import cli
+    except ImportError as exc:
+        raise H2RError(f"h2r ros needs rclpy and the standard ROS 2 messages "
+                       f"(pip install -e '.[ros]'): {exc}") from None
+    return cli.main(args)

@@ -1,0 +1,87 @@
+"""The ``h2r ros`` subcommands (parsed in :mod:`h2r_bt.commands.ros`)."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+from h2r_bt.config import get
+from h2r_bt.errors import H2RError
+from h2r_bt.ros2.node import load_ros2_config
+
+
+def topic_table(cfg: dict) -> list[tuple[str, str, str]]:
+    """(topic, message type, what) for every topic and service the bridge uses."""
+    cam, rob = get(cfg, "camera"), get(cfg, "robot")
+    js = get(rob, "topics.joint_states")
+    rows = [
+        (get(cam, "topics.color"), "sensor_msgs/msg/Image", "colour rgb8|bgr8 (camera -> executive)"),
+        (get(cam, "topics.depth"), "sensor_msgs/msg/Image", "depth aligned to colour, 16UC1 mm | 32FC1 m"),
+        (get(cam, "topics.camera_info"), "sensor_msgs/msg/CameraInfo", "colour intrinsics K"),
+        (get(cam, "pose.topic"), "geometry_msgs/msg/PoseStamped",
+         f"T_base_camera (read when camera.pose.source=topic; now: {get(cam, 'pose.source')})"),
+    ]
+    rows += [(t, "sensor_msgs/msg/JointState", "arm + finger joint states (robot -> executive)")
+             for t in ([js] if isinstance(js, str) else js)]
+    rows += [
+        (get(rob, "topics.error"), "std_msgs/msg/String", "robot error 'kind: message', '' = cleared (latched)"),
+        (get(rob, "topics.external_wrench"), "geometry_msgs/msg/WrenchStamped", "external wrench at the EE, base frame"),
+        (get(rob, "topics.velocity_command"), "std_msgs/msg/Float64MultiArray", "7 joint velocities rad/s (executive -> robot)"),
+        (get(rob, "topics.gripper_command"), "std_msgs/msg/Float64MultiArray", "[width m, speed m/s, force N] (executive -> gripper)"),
+        (get(rob, "recover_service"), "std_srvs/srv/Trigger", "error recovery (service)"),
+        ("/clock", "rosgraph_msgs/msg/Clock", "sim time from `h2r ros sim` (clock.use_sim_time)"),
+        (get(cfg, "perception.result_topic"), "std_msgs/msg/String", "perception results JSON (h2r ros perceive)"),
+        (get(cfg, "perception.grasp_topic"), "geometry_msgs/msg/PoseStamped", "selected grasp, base frame"),
+    ]
+    return [(str(a), b, c) for a, b, c in rows]
+
+
+def _topics(args: argparse.Namespace, cfg: dict) -> int:
+    rows = topic_table(cfg)
+    width = max(len(r[0]) for r in rows)
+    twidth = max(len(r[1]) for r in rows)
+    for topic, kind, what in rows:
+        print(f"{topic:<{width}}  {kind:<{twidth}}  {what}")
+    print(f"ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID', '0 (unset)')}")
+    return 0
+
+
+def _sim(args: argparse.Namespace, cfg: dict) -> int:
+    from h2r_bt.ros2.node import RosNode
+    from h2r_bt.ros2.sim_bridge import SimBridge
+
+    if args.fast:
+        cfg["sim"]["real_time_factor"] = 0.0
+    try:
+        from sim.world import HandoverWorld
+    except ImportError as exc:
+        raise H2RError(f"h2r ros sim needs the simulation (sim.world): {exc}") from None
+    world = HandoverWorld(args.scenario, seed=args.seed)
+    with RosNode(str(get(cfg, "nodes.sim"))) as ros:
+        bridge = SimBridge(world, ros, cfg)
+        rtf = bridge.real_time_factor
+        print(f"h2r ros sim: scenario {args.scenario} seed {args.seed} on "
+              f"ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID', '0')}, "
+              f"{'as fast as it can' if rtf <= 0 else f'{rtf:g}x real time'}; Ctrl-C stops",
+              file=sys.stderr, flush=True)
+        try:
+            bridge.run(duration_s=args.duration)
+        except KeyboardInterrupt:
+            pass
+        print(f"h2r ros sim: t={world.clock.now():.2f} s, " +
+              ", ".join(f"{k}={v}" for k, v in bridge.counts.items()), file=sys.stderr)
+    return 0
+
+
+def _run(args: argparse.Namespace, cfg: dict) -> int:
+    from h2r_bt.ros2.run import run_tree
+
+    if args.sim_time:
+        cfg["clock"]["use_sim_time"] = True
+    return run_tree(args.tree, cfg, overrides=args.overrides, max_time=args.max_time, log=args.log)
+
+
+def main(args: argparse.Namespace) -> int:
+    cfg = load_ros2_config(args.ros_overrides)
+    return {"topics": _topics, "sim": _sim, "run": _run}[args.ros_command](args, cfg)

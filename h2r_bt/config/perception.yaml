@@ -1,0 +1,88 @@
+# Perception: workers, object detection, body/hand segmentation, grasp selection.
+# Every tunable of perception/ lives here; override any with --set perception-key=value
+# (h2r perceive --set detection.workspace_max_depth=0.9).
+
+pipeline:
+  mode: concurrent           # concurrent (threads, deployment) | lockstep (deterministic tests)
+  max_age_s: 0.2             # a result whose frame is older than this is stale (the arm stops)
+  history: 8                 # frames whose layer-1 results are kept while their layer completes
+  feeder_poll_s: 0.002       # feed_from(camera): how often to look for a new frame
+  opencv_threads: 1          # cv2.setNumThreads for the worker threads (they already run in parallel)
+
+detection:
+  backend: depth             # depth (no weights: nearest depth region) | onnx (user's COCO YOLO)
+  min_depth: 0.12            # m, nearer readings are ignored (blind zone, the robot's own fingers)
+  workspace_max_depth: 1.0   # m, a candidate's mean depth must be below this (the paper's workspace)
+  depth:
+    step: 2                  # work on every 2nd pixel (masks come back at full resolution)
+    jump_abs: 0.012          # m, a depth step larger than jump_abs + jump_rel * depth splits regions
+    jump_rel: 0.02
+    min_area_m2: 0.0002      # a candidate region covers at least this much (about 1.4 x 1.4 cm)
+    max_candidates: 6        # nearest regions passed on to the grasp layer
+  onnx:
+    model: null              # path to a COCO detector exported to ONNX (YOLOv5/v8 output layout)
+    engine: onnxruntime      # onnxruntime | opencv
+    input_size: 640          # square network input (letterboxed)
+    conf_threshold: 0.3      # low on purpose: the paper's generic detector (darknet default)
+    nms_threshold: 0.45
+    person_class: 0          # COCO "person": never a target
+    layout: auto             # auto | v5 (N x [cx,cy,w,h,obj,cls...]) | v8 ([cx,cy,w,h,cls...] x N)
+    class_names: null        # optional list of class names for labels
+
+segmentation:
+  step: 2                    # work on every 2nd pixel; masks are upsampled then grown by margin_m
+  hand:
+    backend: skin            # skin (colour model fused with depth) | onnx (user network)
+    # Skin model: an ellipse in YCrCb chroma (Cr, Cb), Mahalanobis distance; strong pixels seed,
+    # weak pixels join when 8-connected to a seed (hysteresis catches finger edges).
+    cr_mean: 150.0
+    cb_mean: 110.0
+    cr_sigma: 9.0
+    cb_sigma: 9.0
+    cr_cb_corr: -0.5         # Cr/Cb correlation of skin chroma
+    strong_sigma: 2.5        # Mahalanobis radius of sure skin
+    weak_sigma: 3.5          # ... of possible skin (kept only when connected to sure skin)
+    min_luma: 40             # darker pixels are not judged (no chroma in shadows)
+    max_depth: 1.5           # m, skin beyond this is not the handover partner's hand
+    depth_grow_m: 0.02       # also take non-skin pixels within this depth of touching skin (finger edges)
+    min_area_px: 30          # at working resolution: smaller skin specks are noise
+    margin_m: 0.008          # grow the final mask by this much (at the hand's depth)
+    onnx: {model: null, engine: onnxruntime, input_size: [256, 256], threshold: 0.5, class_index: 1}
+  body:
+    backend: layer           # layer (depth layer of the person + colours learned from it) | onnx
+    min_depth: 0.12          # m, nearer readings are ignored (blind zone, the robot's fingers)
+    seed_min_depth: 0.62     # m, the person's torso/head: the layer from here ...
+    seed_max_depth: 1.5      # m, ... to here is person (regions of at least seed_min_area_m2)
+    seed_min_area_m2: 0.01   # 10 x 10 cm
+    chroma_bins: 32          # Cr/Cb histogram of the layer, bins per axis
+    min_colour_share: 0.002  # a nearer pixel is person-coloured when its bin holds this share
+    desk_z: 0.0              # m, desk top in the base frame: points below desk_z + desk_margin
+    desk_margin: 0.02        #    are the desk, never a person
+    close_px: 2              # morphological closing of the mask (working resolution)
+    margin_m: 0.008          # grow the near part of the mask by this much
+    onnx: {model: null, engine: onnxruntime, input_size: [256, 256], threshold: 0.5, class_index: 1}
+
+target:
+  human_guard_px: 2          # human pixels and this many around them leave the object mask
+  open_px: 2                 # morphological opening (5x5) removes slivers left at human edges
+  min_area_m2: 0.0002        # object left after removing people covers at least this (~1.4 x 1.4 cm)
+  min_size_m: 0.015          # ... and its larger extent is at least this
+  max_size_m: 0.35           # ... and at most this (walls, desks and torsos are not handed over)
+  near_human_m: 0.06         # the object must be attached to / this near a person
+  require_human: true        # no person near it -> no target (the robot waits for a handover)
+
+grasp:
+  crop_size: 300             # GG-CNN input
+  plane_offset: 0.08         # m, imaginary plane at object mean depth + this
+  plane_depth_band: 0.16     # m, nearer than plane - this, or beyond the plane -> the plane
+  inpaint_radius: 1          # cv2.inpaint radius for holes near the object
+  inpaint_near_px: 10        # holes within this of the object are inpainted, farther ones -> plane
+  human_dilate_kernel: 5     # paper code: 5x5 dilation ...
+  human_dilate_iterations: 2 # ... twice = 5 px margin; quality zeroed there
+  restrict_to_target: true   # candidates only on the target's (human-free) mask
+  target_erode_px: 1         # ... shrunk by this, so the point is on the surface, not its rim
+  min_quality: 0.05          # no grasp below this quality
+  surface_window: 2          # px half-window: grasp depth = median of object depth around the pixel
+  weights: null              # GG-CNN weights file (null: the shipped ones, see ggcnn.yaml)
+  backend: auto              # GG-CNN backend: auto (fastest matching torch) | onnxruntime | opencv | torch
+  threads: 1                 # GG-CNN intra-op threads (layer 1 runs beside it on the other core)

@@ -1,0 +1,153 @@
+"""Grasp selection (the paper's layer 2): target, imaginary plane, GG-CNN, human filter, pose.
+
+For one frame and its layer-1 results:
+
+1. the target: the nearest candidate attached to a person, human pixels removed
+   (:mod:`perception.target`);
+2. a ``crop_size`` square (300x300, native resolution) centred on the target's box;
+3. the **imaginary plane**: ``plane = mean object depth + plane_offset`` (0.08 m); pixels nearer
+   than ``plane - plane_depth_band`` (0.16 m) or beyond the plane are set to the plane, holes near
+   the object are inpainted (cv2.inpaint), holes elsewhere become the plane — the object now looks
+   like a single object on a table, as GG-CNN was trained;
+4. GG-CNN maps (quality, angle, width; already Gaussian-smoothed by ``GraspNet.predict``);
+5. the **human filter**: the union of both human masks dilated with a 5x5 kernel, 2 iterations
+   (the paper's 5 px margin), quality zeroed there and — with ``restrict_to_target`` — outside
+   the target mask, after smoothing so no blur can leak quality back;
+6. the best pixel, deprojected with ``K`` at the object's measured surface depth (median of the
+   object's depth around it) and moved into the base frame with that frame's ``T_base_camera``;
+   width in metres = ``width_px * depth / fx``, clipped to the gripper's ``max_width``.
+"""
+
+from __future__ import annotations
+
+from typing import Callable
+
+import cv2
+import numpy as np
+
+from perception.imaging import deproject, dilate, to_base
+from perception.target import TargetSelector
+from perception.types import Grasp, GraspResult, frozen
+
+
+class GraspSelector:
+    """``selector(layer_input) -> GraspResult``; ``predict(depth_300) -> GraspMaps``."""
+
+    def __init__(self, grasp_cfg: dict, target: TargetSelector, predict: Callable,
+                 max_width: float):
+        self.target = target
+        self.predict = predict
+        self.size = int(grasp_cfg["crop_size"])
+        self.offset = float(grasp_cfg["plane_offset"])
+        self.band = float(grasp_cfg["plane_depth_band"])
+        self.inpaint_radius = int(grasp_cfg["inpaint_radius"])
+        self.inpaint_near = int(grasp_cfg["inpaint_near_px"])
+        k = int(grasp_cfg["human_dilate_kernel"])
+        self.kernel = np.ones((k, k), np.uint8)
+        self.iterations = int(grasp_cfg["human_dilate_iterations"])
+        self.restrict = bool(grasp_cfg["restrict_to_target"])
+        self.erode = int(grasp_cfg["target_erode_px"])
+        self.min_quality = float(grasp_cfg["min_quality"])
+        self.window = int(grasp_cfg["surface_window"])
+        self.max_width = float(max_width)
+
+    def crop_window(self, bbox, shape) -> tuple[int, int]:
+        """Top-left (row, col) of the crop centred on ``bbox``, kept inside the image when the
+        image is large enough (otherwise centred; the outside is filled with the plane)."""
+        h, w = shape
+        cy, cx = (bbox[1] + bbox[3]) // 2, (bbox[0] + bbox[2]) // 2
+        r0 = cy - self.size // 2
+        c0 = cx - self.size // 2
+        if h >= self.size:
+            r0 = min(max(r0, 0), h - self.size)
+        if w >= self.size:
+            c0 = min(max(c0, 0), w - self.size)
+        return r0, c0
+
+    def _cut(self, image: np.ndarray, r0: int, c0: int, fill) -> np.ndarray:
+        s = self.size
+        h, w = image.shape[:2]
+        out = np.full((s, s), fill, dtype=image.dtype)
+        rs, cs = max(r0, 0), max(c0, 0)
+        re, ce = min(r0 + s, h), min(c0 + s, w)
+        out[rs - r0:re - r0, cs - c0:ce - c0] = image[rs:re, cs:ce]
+        return out
+
+    def imaginary_plane(self, depth_crop: np.ndarray, object_crop: np.ndarray,
+                        mean_depth: float) -> np.ndarray:
+        """The paper's preprocessing on a crop (float32 metres)."""
+        plane = mean_depth + self.offset
+        near_plane = plane - self.band
+        d = depth_crop.astype(np.float32, copy=True)
+        holes = d <= 0
+        if holes.any():
+            near = dilate(object_crop, self.inpaint_near) & holes
+            d[holes & ~near] = plane
+            if near.any():
+                scale = np.float32(plane)
+                filled = cv2.inpaint(np.where(near, 0, d / scale).astype(np.float32),
+                                     near.view(np.uint8), self.inpaint_radius, cv2.INPAINT_NS)
+                d[near] = filled[near] * scale
+        d[(d > plane) | (d < near_plane)] = plane
+        return d
+
+    def __call__(self, inp) -> GraspResult:
+        for name in ("detection", "body", "hand"):
+            res = getattr(inp, name)
+            if not res.ok:
+                raise RuntimeError(f"no {name} result for frame {inp.frame.seq}: {res.error}")
+        frame = inp.frame
+        human = frozen(inp.body.value.mask | inp.hand.value.mask)
+        target, reason = self.target(frame, inp.detection.value.candidates, human)
+        if target is None:
+            return GraspResult(None, None, human, None, None, None, None, None, reason)
+        r0, c0 = self.crop_window(target.bbox, frame.depth.shape)
+        obj = self._cut(target.mask, r0, c0, False)
+        depth = self.imaginary_plane(self._cut(frame.depth, r0, c0, 0.0), obj, target.mean_depth)
+        maps = self.predict(depth)
+        blocked = cv2.dilate(self._cut(human, r0, c0, False).view(np.uint8), self.kernel,
+                             iterations=self.iterations).astype(bool)
+        allowed = ~blocked
+        if self.restrict:
+            allowed &= cv2.erode(obj.view(np.uint8), np.ones((3, 3), np.uint8),
+                                 iterations=self.erode).astype(bool) if self.erode else obj
+        quality = np.where(allowed, maps.quality, 0).astype(np.float32)
+        flat = int(np.argmax(quality))
+        r, c = divmod(flat, self.size)
+        q = float(quality[r, c])
+        result = dict(target=target, human_mask=human, blocked=frozen(blocked),
+                      crop=(r0, c0, self.size), crop_depth=frozen(depth),
+                      quality=frozen(quality), angle=frozen(maps.angle))
+        if q < self.min_quality or not allowed[r, c]:
+            return GraspResult(grasp=None, reason="no grasp away from people on the object",
+                               **result)
+        row, col = r0 + r, c0 + c
+        z = self.surface_depth(frame.depth, target.mask, row, col, target.mean_depth)
+        fx = float(frame.K[0, 0])
+        p_cam = deproject(np.array([row]), np.array([col]), np.array([z]), frame.K)[0]
+        T = np.asarray(frame.T_base_camera, np.float64)
+        angle = float(maps.angle[r, c])
+        approach = T[:3, 2].copy()
+        closing = T[:3, :3] @ np.array([np.cos(angle), -np.sin(angle), 0.0])
+        R = np.column_stack([closing, np.cross(approach, closing), approach])
+        position = to_base(p_cam, T)
+        T_grasp = np.eye(4)
+        T_grasp[:3, :3], T_grasp[:3, 3] = R, position
+        width_px = float(maps.width_px[r, c])
+        width_raw = width_px * z / fx
+        grasp = Grasp(position_base=frozen(position), approach_base=frozen(approach),
+                      closing_axis_base=frozen(closing), R_base_grasp=frozen(R),
+                      T_base_grasp=frozen(T_grasp), angle=angle,
+                      width=float(np.clip(width_raw, 0.0, self.max_width)), width_raw=width_raw,
+                      width_px=width_px, quality=q, pixel=(row, col), depth=z,
+                      position_camera=frozen(p_cam))
+        return GraspResult(grasp=grasp, reason="", **result)
+
+    def surface_depth(self, depth: np.ndarray, mask: np.ndarray, row: int, col: int,
+                      fallback: float) -> float:
+        """Median object depth in a small window around the grasp pixel."""
+        k = self.window
+        r0, c0 = max(row - k, 0), max(col - k, 0)
+        d = depth[r0:row + k + 1, c0:col + k + 1]
+        m = mask[r0:row + k + 1, c0:col + k + 1] & (d > 0)
+        return float(np.median(d[m])) if m.any() else float(fallback)

@@ -1,0 +1,97 @@
+"""Small, vectorised image helpers shared by the perception modules (numpy + OpenCV).
+
+Depth images are float32 metres with 0 for "no reading"; masks are bool. Pixel (row, col) maps
+to the camera optical frame (x right, y down, z forward) with the 3x3 intrinsics ``K``.
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+
+def depth_edges(depth: np.ndarray, jump_abs: float, jump_rel: float) -> np.ndarray:
+    """Pixels where depth jumps to a 4-neighbour by more than ``jump_abs + jump_rel * depth``
+    (either side of the jump is marked). Invalid (0) pixels are edges too."""
+    d = depth
+    thr = jump_abs + jump_rel * d
+    edge = d <= 0
+    dx = np.abs(d[:, 1:] - d[:, :-1]) > np.minimum(thr[:, 1:], thr[:, :-1])
+    dy = np.abs(d[1:, :] - d[:-1, :]) > np.minimum(thr[1:, :], thr[:-1, :])
+    edge[:, 1:] |= dx
+    edge[:, :-1] |= dx
+    edge[1:, :] |= dy
+    edge[:-1, :] |= dy
+    return edge
+
+
+def colour_edges(rgb: np.ndarray, threshold: float) -> np.ndarray:
+    """Pixels where any channel of YCrCb changes by more than ``threshold`` (0..255) to a
+    4-neighbour: boundaries between differently coloured surfaces (e.g. a finger on a can)."""
+    ycc = cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2YCrCb).astype(np.int16)
+    gx = np.abs(ycc[:, 1:] - ycc[:, :-1]).max(axis=2) > threshold
+    gy = np.abs(ycc[1:, :] - ycc[:-1, :]).max(axis=2) > threshold
+    edge = np.zeros(rgb.shape[:2], bool)
+    edge[:, 1:] |= gx
+    edge[:, :-1] |= gx
+    edge[1:, :] |= gy
+    edge[:-1, :] |= gy
+    return edge
+
+
+def downsample(image: np.ndarray, step: int) -> np.ndarray:
+    """Every ``step``-th pixel (no averaging, so depth never mixes across edges)."""
+    return image if step == 1 else image[::step, ::step]
+
+
+def upsample_mask(mask: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+    """Nearest-neighbour resize of a bool mask to ``shape`` (rows, cols)."""
+    if mask.shape == tuple(shape):
+        return mask
+    return cv2.resize(mask.view(np.uint8), (shape[1], shape[0]),
+                      interpolation=cv2.INTER_NEAREST).astype(bool)
+
+
+def dilate(mask: np.ndarray, radius_px: int) -> np.ndarray:
+    """Grow a bool mask by a disc of ``radius_px`` pixels (0: unchanged)."""
+    if radius_px <= 0:
+        return mask
+    k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius_px + 1, 2 * radius_px + 1))
+    return cv2.dilate(mask.view(np.uint8), k).astype(bool)
+
+
+def metres_to_px(metres: float, depth: float, fx: float) -> int:
+    """How many pixels ``metres`` spans at ``depth`` (rounded up)."""
+    return int(np.ceil(metres * fx / max(depth, 1e-6)))
+
+
+def deproject(rows: np.ndarray, cols: np.ndarray, z: np.ndarray, K: np.ndarray) -> np.ndarray:
+    """Pixels with depth ``z`` -> Nx3 points in the camera optical frame."""
+    fx, fy, cx, cy = K[0, 0], K[1, 1], K[0, 2], K[1, 2]
+    x = (np.asarray(cols, np.float64) - cx) * z / fx
+    y = (np.asarray(rows, np.float64) - cy) * z / fy
+    return np.stack([x, y, np.asarray(z, np.float64)], axis=-1)
+
+
+def to_base(points_camera: np.ndarray, T_base_camera: np.ndarray) -> np.ndarray:
+    """Nx3 (or 3,) camera-frame points -> base frame."""
+    T = np.asarray(T_base_camera, np.float64)
+    return points_camera @ T[:3, :3].T + T[:3, 3]
+
+
+def bbox_of(mask: np.ndarray) -> tuple[int, int, int, int] | None:
+    """(x0, y0, x1, y1) of a bool mask, x1/y1 exclusive; None when empty."""
+    rows = np.flatnonzero(mask.any(axis=1))
+    if rows.size == 0:
+        return None
+    cols = np.flatnonzero(mask.any(axis=0))
+    return int(cols[0]), int(rows[0]), int(cols[-1]) + 1, int(rows[-1]) + 1
+
+
+def largest_component(mask: np.ndarray) -> np.ndarray:
+    """The largest 8-connected part of a bool mask (empty stays empty)."""
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(mask.view(np.uint8), connectivity=8)
+    if n <= 2:
+        return mask
+    best = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+    return labels == best

@@ -1,0 +1,211 @@
+"""Human segmentation: two independent methods, as in the paper (either one's pixels count).
+
+- :class:`SkinHandSegmenter` (hand and fingers): a fixed skin-chroma model (an ellipse in
+  YCrCb's Cr/Cb plane, Mahalanobis distance) with hysteresis — sure-skin pixels seed, likely-skin
+  pixels 8-connected to them join, which recovers the blended colours at finger edges — fused
+  with depth: only pixels with a reading nearer than ``max_depth`` count, and pixels next to the
+  skin at the same depth (within ``depth_grow_m``) join too.
+- :class:`LayerBodySegmenter` (the person behind and around the object): the depth layer
+  behind the handover area (``seed_min_depth``..``seed_max_depth``: torso, head, far arm)
+  is person; a chroma histogram learned from that layer, in this very frame, finds the same
+  clothing and skin nearer to the camera (the arm, the sleeve, the hand) where it connects to the
+  layer in the image. No fixed colours, so it is independent of the skin model.
+- :class:`OnnxSegmenter`: a user-trained network (RefineNet/PSPNet-like) exported to ONNX.
+
+Both built-in methods work on every ``step``-th pixel for speed; masks are upsampled and grown
+by ``margin_m`` (in metres at the mask's depth), which errs on the side of "human". The desk
+(base-frame z below ``desk_z + desk_margin``) is never human.
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+from h2r_bt.errors import H2RError
+from h2r_bt.ports import Frame
+from perception.imaging import dilate, metres_to_px, upsample_mask
+from perception.onnx_backend import OnnxModel, image_blob
+from perception.types import HumanMask, frozen
+
+
+def _sub(frame: Frame, step: int) -> tuple[np.ndarray, np.ndarray]:
+    rgb = np.ascontiguousarray(frame.rgb[::step, ::step])
+    depth = np.ascontiguousarray(frame.depth[::step, ::step], dtype=np.float32)
+    return rgb, depth
+
+
+def base_height(depth: np.ndarray, K: np.ndarray, T_base_camera: np.ndarray,
+                step: int = 1) -> np.ndarray:
+    """Base-frame z of every pixel of a (possibly subsampled) depth image."""
+    h, w = depth.shape
+    fx, fy, cx, cy = K[0, 0], K[1, 1], K[0, 2], K[1, 2]
+    cols = (np.arange(w, dtype=np.float32) * step - cx) / fx
+    rows = (np.arange(h, dtype=np.float32) * step - cy) / fy
+    r = np.asarray(T_base_camera, np.float32)[2]
+    return depth * (r[0] * cols[None, :] + r[1] * rows[:, None] + r[2]) + r[3]
+
+
+def _finish(mask: np.ndarray, depth_sub: np.ndarray, frame: Frame, step: int,
+            margin_m: float) -> np.ndarray:
+    """Upsample a working-resolution mask and grow it by ``margin_m`` at its median depth."""
+    full = upsample_mask(mask, frame.depth.shape)
+    if margin_m > 0 and mask.any():
+        d = depth_sub[mask]
+        d = d[d > 0]
+        ref = float(np.median(d)) if d.size else 1.0
+        full = dilate(full, metres_to_px(margin_m, ref, float(frame.K[0, 0])))
+    return frozen(full)
+
+
+class SkinHandSegmenter:
+    """Hands and fingers by skin chroma fused with depth (see module docstring)."""
+
+    def __init__(self, cfg: dict, step: int, desk_z: float, desk_margin: float):
+        self.step = int(step)
+        self.cr, self.cb = float(cfg["cr_mean"]), float(cfg["cb_mean"])
+        self.scr, self.scb = float(cfg["cr_sigma"]), float(cfg["cb_sigma"])
+        self.rho = float(cfg["cr_cb_corr"])
+        self.strong2 = float(cfg["strong_sigma"]) ** 2
+        self.weak2 = float(cfg["weak_sigma"]) ** 2
+        self.min_luma = float(cfg["min_luma"])
+        self.max_depth = float(cfg["max_depth"])
+        self.grow = float(cfg["depth_grow_m"])
+        self.min_area = int(cfg["min_area_px"])
+        self.margin = float(cfg["margin_m"])
+        self.desk_top = float(desk_z) + float(desk_margin)
+
+    def skin_distance2(self, rgb: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Squared Mahalanobis distance of each pixel's chroma to skin, and its luma."""
+        ycc = cv2.cvtColor(rgb, cv2.COLOR_RGB2YCrCb).astype(np.float32)
+        u = (ycc[..., 1] - self.cr) / self.scr
+        v = (ycc[..., 2] - self.cb) / self.scb
+        m2 = (u * u - 2 * self.rho * u * v + v * v) / (1 - self.rho ** 2)
+        return m2, ycc[..., 0]
+
+    def __call__(self, frame: Frame) -> HumanMask:
+        s = self.step
+        rgb, depth = _sub(frame, s)
+        m2, luma = self.skin_distance2(rgb)
+        usable = (depth > 0) & (depth < self.max_depth) & (luma >= self.min_luma)
+        usable &= base_height(depth, frame.K, frame.T_base_camera, s) > self.desk_top
+        weak = usable & (m2 <= self.weak2)
+        n, labels, stats, _ = cv2.connectedComponentsWithStats(weak.view(np.uint8), connectivity=8)
+        keep = np.zeros(n, bool)
+        keep[np.unique(labels[usable & (m2 <= self.strong2)])] = True
+        keep[0] = False
+        keep &= stats[:, cv2.CC_STAT_AREA] >= self.min_area
+        mask = keep[labels]
+        if mask.any() and self.grow > 0:
+            # Neighbours at the skin's depth (finger rims with mixed colour) join the hand.
+            k = np.ones((3, 3), np.uint8)
+            dmax = cv2.dilate(np.where(mask, depth, 0).astype(np.float32), k)
+            dmin = -cv2.dilate(np.where(mask, -depth, -1e6).astype(np.float32), k)
+            ring = (dmax > 0) & ~mask & (depth > 0)
+            mask |= ring & (depth <= dmax + self.grow) & (depth >= dmin - self.grow)
+        return HumanMask(_finish(mask, depth, frame, s, self.margin), "skin")
+
+
+class LayerBodySegmenter:
+    """The person: the depth layer behind the object plus same-coloured connected pixels."""
+
+    def __init__(self, cfg: dict, step: int):
+        self.step = int(step)
+        self.seed_min = float(cfg["seed_min_depth"])
+        self.seed_max = float(cfg["seed_max_depth"])
+        self.seed_area = float(cfg["seed_min_area_m2"])
+        self.bins = int(cfg["chroma_bins"])
+        self.min_share = float(cfg["min_colour_share"])
+        self.min_depth = float(cfg["min_depth"])
+        self.desk_top = float(cfg["desk_z"]) + float(cfg["desk_margin"])
+        self.close = int(cfg["close_px"])
+        self.margin = float(cfg["margin_m"])
+
+    def __call__(self, frame: Frame) -> HumanMask:
+        s = self.step
+        rgb, depth = _sub(frame, s)
+        fx = float(frame.K[0, 0]) / s
+        valid = (depth > self.min_depth) & (depth < self.seed_max)
+        valid &= base_height(depth, frame.K, frame.T_base_camera, s) > self.desk_top
+        layer = valid & (depth >= self.seed_min)
+        # Seed layer = large connected parts of the far layer (a person, not a speck).
+        n, labels, stats, _ = cv2.connectedComponentsWithStats(layer.view(np.uint8), connectivity=8)
+        if n > 1:
+            flat = labels.ravel()
+            sums = np.bincount(flat, weights=depth.ravel().astype(np.float64), minlength=n)
+            counts = stats[:, cv2.CC_STAT_AREA].astype(np.float64)
+            area_m2 = counts * (sums / np.maximum(counts, 1) / fx) ** 2
+            keep = area_m2 >= self.seed_area
+            keep[0] = False
+            seeds = keep[labels]
+        else:
+            seeds = layer
+        if not seeds.any():
+            return HumanMask(frozen(np.zeros(frame.depth.shape, bool)), "layer")
+        ycc = cv2.cvtColor(rgb, cv2.COLOR_RGB2YCrCb)
+        hist = cv2.calcHist([ycc], [1, 2], seeds.view(np.uint8), [self.bins, self.bins],
+                            [0, 256, 0, 256])
+        share = hist / max(float(hist.sum()), 1.0)
+        q = 256 // self.bins
+        person_colour = share[ycc[..., 1] // q, ycc[..., 2] // q] >= self.min_share
+        candidate = (seeds | (valid & person_colour)).view(np.uint8)
+        n, labels = cv2.connectedComponents(candidate, connectivity=8)
+        touching = np.zeros(n, bool)
+        touching[np.unique(labels[seeds])] = True
+        touching[0] = False
+        mask = touching[labels]
+        if self.close > 0:
+            k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * self.close + 1,) * 2)
+            mask = cv2.morphologyEx(mask.view(np.uint8), cv2.MORPH_CLOSE, k).astype(bool)
+        near = mask & (depth < self.seed_min)
+        full = upsample_mask(mask, frame.depth.shape)
+        if self.margin > 0 and near.any():
+            ref = float(np.median(depth[near]))
+            grow = dilate(upsample_mask(near, frame.depth.shape),
+                          metres_to_px(self.margin, ref, float(frame.K[0, 0])))
+            full |= grow
+        return HumanMask(frozen(full), "layer")
+
+
+class OnnxSegmenter:
+    """A user network: RGB in (``input_size`` [w, h], values 0..1), per-pixel scores out —
+    1 channel (probability/logit of "human") or C channels (softmax, ``class_index`` is human)."""
+
+    def __init__(self, cfg: dict, what: str, threads: int = 1):
+        self.model = OnnxModel(cfg["model"], cfg["engine"], threads, what=what)
+        self.size = tuple(int(v) for v in cfg["input_size"])
+        self.threshold = float(cfg["threshold"])
+        self.index = int(cfg["class_index"])
+
+    def __call__(self, frame: Frame) -> HumanMask:
+        out = np.asarray(self.model.run(image_blob(frame.rgb, *self.size)), np.float32)
+        out = out[0] if out.ndim == 4 else out
+        if out.shape[0] == 1:
+            prob = out[0]
+            if prob.min() < 0 or prob.max() > 1:
+                prob = 1 / (1 + np.exp(-prob))
+        else:
+            e = np.exp(out - out.max(axis=0, keepdims=True))
+            prob = e[self.index] / e.sum(axis=0)
+        mask = cv2.resize(prob, (frame.depth.shape[1], frame.depth.shape[0]),
+                          interpolation=cv2.INTER_LINEAR) >= self.threshold
+        return HumanMask(frozen(mask), "onnx")
+
+
+def make_segmenters(cfg: dict, threads: int = 1):
+    """(body, hand) callables from the ``segmentation`` section."""
+    step = int(cfg["step"])
+    body_cfg, hand_cfg = cfg["body"], cfg["hand"]
+    if body_cfg["backend"] == "layer":
+        body = LayerBodySegmenter(body_cfg, step)
+    elif body_cfg["backend"] == "onnx":
+        body = OnnxSegmenter(body_cfg["onnx"], "segmentation.body.onnx", threads)
+    else:
+        raise H2RError(f"segmentation.body.backend must be layer or onnx, not {body_cfg['backend']!r}")
+    if hand_cfg["backend"] == "skin":
+        hand = SkinHandSegmenter(hand_cfg, step, body_cfg["desk_z"], body_cfg["desk_margin"])
+    elif hand_cfg["backend"] == "onnx":
+        hand = OnnxSegmenter(hand_cfg["onnx"], "segmentation.hand.onnx", threads)
+    else:
+        raise H2RError(f"segmentation.hand.backend must be skin or onnx, not {hand_cfg['backend']!r}")
+    return body, hand

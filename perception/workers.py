@@ -1,0 +1,358 @@
+"""The worker framework: one thread per perception module, newest frame only, stamped results.
+
+Layers as in the paper: **layer 1** (object detection, body segmentation, hand segmentation)
+runs in parallel on one frame; **layer 2** (grasp selection) runs when that frame's three layer-1
+results are in. While a layer is busy, newer frames replace the waiting one (dropped, never
+queued). Every result is a :class:`~perception.types.Stamped` in a lock-guarded store; a
+worker that raises stores its error in its slot and keeps running.
+
+Two modes, same workers and same code path (:meth:`Worker.run_one`):
+
+- ``concurrent``: ``start()`` the threads, ``submit(frame)`` (or ``feed_from(camera)``), read
+  ``snapshot()`` whenever you like — the deployment mode, with real latencies.
+- ``lockstep``: ``process(frame)`` runs every module on the calling thread before it returns
+  the snapshot — deterministic, for tests and benchmarks.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+from dataclasses import dataclass
+from typing import Callable, Mapping, Optional
+
+from h2r_bt.ports import Clock, Frame
+from perception.types import PerceptionSnapshot, SlotStatus, Stamped, frozen
+
+LAYER1 = ("detection", "body", "hand")
+LAYER2 = "grasp"
+WORKERS = LAYER1 + (LAYER2,)
+
+
+@dataclass(frozen=True)
+class LayerInput:
+    """What the grasp layer gets: one frame and its three layer-1 results (each may be an
+    error)."""
+
+    frame: Frame
+    detection: Stamped
+    body: Stamped
+    hand: Stamped
+
+
+def _error_text(exc: BaseException) -> str:
+    return f"{type(exc).__name__}: {exc}"
+
+
+class Worker:
+    """Runs ``fn(payload)`` on its own thread for the newest posted payload.
+
+    ``post`` replaces a payload that is still waiting (counted in ``dropped``). Each run becomes
+    a :class:`Stamped` handed to ``on_result``; exceptions become the result's ``error``.
+    """
+
+    def __init__(self, name: str, fn: Callable, on_result: Callable[[Stamped], None], clock: Clock):
+        self.name = name
+        self.fn = fn
+        self.on_result = on_result
+        self.clock = clock
+        self.processed = 0
+        self.dropped = 0
+        self.failed = 0
+        self.compute_total = 0.0
+        self._cond = threading.Condition()
+        self._pending: Optional[tuple[int, float, object]] = None
+        self._stopping = False
+        self._thread: Optional[threading.Thread] = None
+
+    # -- both modes ---------------------------------------------------------------------------
+    def run_one(self, seq: int, stamp: float, payload) -> Stamped:
+        """Compute one result now, on the calling thread, and report it."""
+        t0 = time.perf_counter()
+        try:
+            value, error = self.fn(payload), None
+        except Exception as exc:  # a worker's failure is data, never fatal
+            value, error = None, _error_text(exc)
+        compute = time.perf_counter() - t0
+        result = Stamped(self.name, seq, stamp, self.clock.now(), compute, value, error)
+        self.processed += 1
+        self.failed += error is not None
+        self.compute_total += compute
+        self.on_result(result)
+        return result
+
+    # -- concurrent mode ----------------------------------------------------------------------
+    def post(self, seq: int, stamp: float, payload) -> None:
+        with self._cond:
+            if self._pending is not None:
+                self.dropped += 1
+            self._pending = (seq, stamp, payload)
+            self._cond.notify()
+
+    def start(self) -> None:
+        if self._thread is None:
+            self._stopping = False
+            self._thread = threading.Thread(target=self._loop, name=f"perception-{self.name}",
+                                            daemon=True)
+            self._thread.start()
+
+    def stop(self, timeout: float = 2.0) -> None:
+        with self._cond:
+            self._stopping = True
+            self._cond.notify()
+        if self._thread is not None:
+            self._thread.join(timeout)
+            self._thread = None
+
+    @property
+    def alive(self) -> bool:
+        return self._thread is not None and self._thread.is_alive()
+
+    def _loop(self) -> None:
+        while True:
+            with self._cond:
+                while self._pending is None and not self._stopping:
+                    self._cond.wait()
+                if self._stopping:
+                    return
+                seq, stamp, payload = self._pending
+                self._pending = None
+            try:
+                self.run_one(seq, stamp, payload)
+            except Exception:  # on_result itself failed: keep the thread alive
+                pass
+
+
+class PerceptionPipeline:
+    """The four workers, the result store and the snapshot.
+
+    ``modules`` maps ``detection``/``body``/``hand`` to ``fn(frame)`` and ``grasp`` to
+    ``fn(LayerInput)``; :func:`perception.build.build_pipeline` wires the real ones from config.
+    ``max_age_s``: results whose frame is older than this are stale. ``history``: how many
+    frames' layer-1 results are kept while waiting for the rest of their layer.
+    """
+
+    def __init__(self, modules: Mapping[str, Callable], clock: Clock, max_age_s: float,
+                 history: int = 8, mode: str = "lockstep", poll_s: float = 0.002):
+        missing = [name for name in WORKERS if name not in modules]
+        if missing:
+            raise ValueError(f"perception modules missing: {', '.join(missing)}")
+        if mode not in ("lockstep", "concurrent"):
+            raise ValueError(f"perception mode must be lockstep or concurrent, not {mode!r}")
+        self.mode = mode
+        self.clock = clock
+        self.max_age_s = float(max_age_s)
+        self.history = int(history)
+        self.poll_s = float(poll_s)
+        self._lock = threading.Lock()
+        self._latest: dict[str, Stamped] = {}
+        self._bundles: dict[int, dict] = {}  # seq -> {"frame": Frame, name: Stamped}
+        self._complete: Optional[LayerInput] = None  # newest frame with all layer-1 results
+        self._consistent: Optional[tuple[LayerInput, Stamped]] = None  # newest grasp-layer set
+        self._layer1_busy = False
+        self._layer1_waiting: Optional[Frame] = None
+        self.frames_submitted = 0
+        self.frames_dropped = 0
+        self._listeners: list[Callable[[PerceptionSnapshot], None]] = []
+        self.workers = {name: Worker(name, modules[name], self._on_result, clock)
+                        for name in WORKERS}
+        self._feeder: Optional[threading.Thread] = None
+        self._feeding = False
+
+    # -- lifecycle ----------------------------------------------------------------------------
+    def start(self) -> "PerceptionPipeline":
+        if self.mode == "concurrent":
+            for worker in self.workers.values():
+                worker.start()
+        return self
+
+    def stop(self) -> None:
+        self._feeding = False
+        if self._feeder is not None:
+            self._feeder.join(2.0)
+            self._feeder = None
+        for worker in self.workers.values():
+            worker.stop()
+
+    def __enter__(self) -> "PerceptionPipeline":
+        return self.start()
+
+    def __exit__(self, *exc) -> None:
+        self.stop()
+
+    def on_grasp(self, listener: Callable[[PerceptionSnapshot], None]) -> None:
+        """Call ``listener(snapshot)`` (on the grasp worker's thread) after each grasp result:
+        for benchmarks that time capture -> grasp in the snapshot."""
+        self._listeners.append(listener)
+
+    # -- input --------------------------------------------------------------------------------
+    def submit(self, frame: Frame) -> None:
+        """Concurrent mode: hand a new frame to layer 1 (it waits, newest only, while busy)."""
+        if self.mode != "concurrent":
+            raise RuntimeError("submit() is for concurrent mode; use process() in lockstep")
+        with self._lock:
+            self.frames_submitted += 1
+            if self._layer1_busy:
+                if self._layer1_waiting is not None:
+                    self.frames_dropped += 1
+                self._layer1_waiting = frame
+                return
+            self._layer1_busy = True
+        self._start_layer1(frame)
+
+    def feed_from(self, camera) -> None:
+        """Concurrent mode: a thread polls ``camera.latest()`` and submits each new frame."""
+        if self._feeder is not None:
+            return
+        self._feeding = True
+
+        def loop():
+            last = None
+            while self._feeding:
+                frame = camera.latest()
+                if frame is not None and frame.seq != last:
+                    last = frame.seq
+                    self.submit(frame)
+                time.sleep(self.poll_s)
+
+        self._feeder = threading.Thread(target=loop, name="perception-feeder", daemon=True)
+        self._feeder.start()
+
+    def process(self, frame: Frame) -> PerceptionSnapshot:
+        """Lockstep mode: run every module on ``frame`` here, then return the snapshot."""
+        if self.mode != "lockstep":
+            raise RuntimeError("process() is for lockstep mode; use submit() when concurrent")
+        with self._lock:
+            self.frames_submitted += 1
+        self._register(frame)
+        for name in LAYER1:
+            self.workers[name].run_one(frame.seq, frame.stamp, frame)
+        with self._lock:
+            ready = self._complete if self._complete and self._complete.frame is frame else None
+        if ready is not None:
+            self.workers[LAYER2].run_one(frame.seq, frame.stamp, ready)
+        return self.snapshot()
+
+    def _start_layer1(self, frame: Frame) -> None:
+        self._register(frame)
+        for name in LAYER1:
+            self.workers[name].post(frame.seq, frame.stamp, frame)
+
+    # -- results ------------------------------------------------------------------------------
+    def _register(self, frame: Frame) -> None:
+        with self._lock:
+            self._bundles[frame.seq] = {"_frame": frame}
+            self._prune()
+
+    def _on_result(self, result: Stamped) -> None:
+        forward: Optional[LayerInput] = None
+        next_frame: Optional[Frame] = None
+        with self._lock:
+            previous = self._latest.get(result.worker)
+            if previous is None or result.seq >= previous.seq:
+                self._latest[result.worker] = result
+            bundle = self._bundles.get(result.seq)
+            if result.worker == LAYER2:
+                done_input = bundle.get("_input") if bundle else None
+                if done_input is not None and (self._consistent is None
+                                               or result.seq >= self._consistent[1].seq):
+                    self._consistent = (done_input, result)
+            elif bundle is not None:
+                bundle[result.worker] = result
+                if all(name in bundle for name in LAYER1) and "_input" not in bundle:
+                    forward = LayerInput(bundle["_frame"], bundle["detection"], bundle["body"],
+                                         bundle["hand"])
+                    bundle["_input"] = forward
+                    if self._complete is None or result.seq >= self._complete.frame.seq:
+                        self._complete = forward
+                    if self.mode == "concurrent":
+                        self._layer1_busy = False
+                        if self._layer1_waiting is not None:
+                            next_frame, self._layer1_waiting = self._layer1_waiting, None
+                            self._layer1_busy = True
+        if self.mode == "concurrent":
+            if forward is not None:
+                self.workers[LAYER2].post(forward.frame.seq, forward.frame.stamp, forward)
+            if next_frame is not None:
+                self._start_layer1(next_frame)
+        if result.worker == LAYER2 and self._listeners:
+            snap = self.snapshot()
+            for listener in self._listeners:
+                listener(snap)
+
+    def _prune(self) -> None:
+        if len(self._bundles) > self.history:
+            for seq in sorted(self._bundles)[: len(self._bundles) - self.history]:
+                del self._bundles[seq]
+
+    # -- output -------------------------------------------------------------------------------
+    def snapshot(self, now: Optional[float] = None) -> PerceptionSnapshot:
+        """One consistent, immutable set of results (see :class:`PerceptionSnapshot`)."""
+        now = self.clock.now() if now is None else now
+        with self._lock:
+            consistent = self._consistent
+            complete = self._complete
+            latest = dict(self._latest)
+        grasp_res: Optional[Stamped] = None
+        if consistent is not None:
+            layer_input, grasp_res = consistent
+        elif complete is not None:
+            layer_input = complete
+        else:
+            layer_input = None
+        slots = {}
+        errors = {}
+        for name in WORKERS:
+            res = latest.get(name)
+            if res is None:
+                slots[name] = SlotStatus(None, None, None, None, None, True)
+                continue
+            stale = (now - res.stamp) > self.max_age_s
+            slots[name] = SlotStatus(res.seq, res.stamp, res.latency, res.compute_s, res.error,
+                                     stale)
+            if res.error is not None:
+                errors[name] = res.error
+        if layer_input is None:
+            return PerceptionSnapshot(taken=now, seq=None, frame_stamp=None, age=math.inf,
+                                      stale=True, target=None, grasp=None, human_mask=None,
+                                      body_mask=None, hand_mask=None, candidates=(),
+                                      T_base_camera=None, K=None, frame=None, slots=slots,
+                                      errors=errors, reason="no frame processed yet")
+        frame = layer_input.frame
+        age = now - frame.stamp
+        body = frozen(layer_input.body.value.mask) if layer_input.body.ok else None
+        hand = frozen(layer_input.hand.value.mask) if layer_input.hand.ok else None
+        det = layer_input.detection.value if layer_input.detection.ok else None
+        grasp_value = grasp_res.value if grasp_res is not None and grasp_res.ok else None
+        if grasp_value is not None:
+            human = frozen(grasp_value.human_mask)
+        elif body is not None and hand is not None:
+            human = body | hand
+        else:
+            human = body if hand is None else hand
+        if grasp_res is None:
+            reason = "grasp layer has not finished a frame yet"
+        elif grasp_res.error is not None:
+            reason = f"grasp layer failed: {grasp_res.error}"
+        else:
+            reason = grasp_value.reason
+        stale = age > self.max_age_s or any(slot.stale for slot in slots.values())
+        return PerceptionSnapshot(
+            taken=now, seq=frame.seq, frame_stamp=frame.stamp, age=age, stale=stale,
+            target=grasp_value.target if grasp_value else None,
+            grasp=grasp_value.grasp if grasp_value else None,
+            human_mask=human, body_mask=body, hand_mask=hand,
+            candidates=det.candidates if det is not None else (),
+            T_base_camera=frame.T_base_camera, K=frame.K, frame=frame, grasp_layer=grasp_value,
+            slots=slots, errors=errors, reason=reason)
+
+    def stats(self) -> dict:
+        """Per worker: processed, dropped, failed, mean compute time (s); frames dropped before
+        layer 1."""
+        out = {name: {"processed": w.processed, "dropped": w.dropped, "failed": w.failed,
+                      "mean_compute_s": (w.compute_total / w.processed) if w.processed else None}
+               for name, w in self.workers.items()}
+        out["layer1_frames_dropped"] = self.frames_dropped
+        out["frames_submitted"] = self.frames_submitted
+        return out

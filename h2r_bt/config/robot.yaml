@@ -25,3 +25,77 @@ camera_mount:
 gripper:
   stock_max_width: 0.08           # m, Franka hand
   max_width: 0.07                 # m, the paper's custom silicone jaws
+  # ---- control/ (issue 4): gripper commands and grasp verification ----
+  open_speed: 0.1                 # m/s, finger speed when opening
+  close_speed: 0.05               # m/s, finger speed when closing on an object
+  grasp_force: 40.0               # N, squeeze force (Franka hand: 70 N continuous)
+  width_margin: 0.02              # m, opened this much wider than the predicted grasp width
+  min_open_width: 0.04            # m, never approach with the fingers narrower than this
+  empty_width: 0.004              # m, fingers closer than this have closed on nothing
+  holding_min_force: 5.0          # N, a held object pushes back with at least this force
+  holding_min_width: 0.004        # m, a held object keeps the fingers at least this far apart
+
+# ---- control/ (issue 4) ----
+joint_limits:
+  # Position and velocity limits come from the URDF (the model). Accelerations are not in the
+  # URDF: Franka's datasheet values (rad/s^2), scaled down by `acceleration_scale`.
+  acceleration: [15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0]
+  acceleration_scale: 0.5
+  velocity_scale: 1.0             # fraction of the URDF velocity limit any command may use
+  position_margin: 0.05           # rad, commands brake to stop this far inside the URDF limits
+
+servo:
+  # Position-based visual servoing of the TCP (control/pbvs.py), run at `rate` Hz.
+  rate: 100.0                     # Hz (the paper's driver)
+  law: sqrt                       # sqrt: time-optimal braking within the accel limit | p: paper
+  gain: 0.6                       # 1/s, the paper's P gain on the pose error (law p)
+  final_gain: 4.0                 # 1/s, linear gain of the sqrt law's last millimetres (< rate)
+  max_linear_speed: 0.5           # m/s (paper)
+  max_angular_speed: 0.5          # rad/s (paper)
+  max_linear_accel: 1.0           # m/s^2, change of the commanded TCP velocity
+  max_angular_accel: 2.0          # rad/s^2
+  brake_fraction: 0.8             # sqrt law brakes at this fraction of the accel limit
+  slow_zone:
+    radius: 0.07                  # m, the paper's last 7 cm
+    max_linear_speed: 0.05        # m/s inside the slow zone, so the person can react
+    max_angular_speed: 0.3        # rad/s inside the slow zone
+  tolerance:
+    position: 0.002               # m, converged when both errors are below these
+    angle: 0.0175                 # rad (1 deg)
+  dls:
+    damping: 0.05                 # max damping (m) at singularities, Chiaverini-style
+    singular_threshold: 0.04      # smallest singular value below which damping switches on
+    orientation_weight: 0.3       # m/rad: how much 1 rad of orientation error counts vs 1 m
+  null_space:
+    posture_gain: 1.0             # 1/s, pulls joints toward named_poses[posture] in the null space
+    posture: home
+    limit_gain: 2.0               # 1/s, pushes joints away from limits inside limit_zone
+    limit_zone: 0.3               # rad from a limit where the repulsion starts
+    manipulability_gain: 0.05     # rad/s per unit gradient of log-manipulability (0: off)
+    manipulability_zone: 0.08     # ... applied only while the smallest singular value is below this
+    max_speed: 0.5                # rad/s, cap on the null-space velocity per joint
+
+joint_move:
+  # Point-to-point joint moves (control/joint_move.py) to named poses: min-jerk profiles.
+  profile: min_jerk               # min_jerk | trapezoid
+  speed_scale: 0.4                # fraction of the (scaled) velocity limits the move may reach
+  accel_scale: 0.4                # fraction of the (scaled) acceleration limits
+  tracking_gain: 5.0              # 1/s, feedback on the reference position error
+  tolerance: 0.0044               # rad (0.25 deg): done when every joint is this close, and
+  settle_speed: 0.02              # rad/s: ... moving slower than this
+
+grasp:
+  # Pre-grasp / grasp geometry (control/grasp.py).
+  depth_offset: 0.015             # m, the TCP stops this far beyond the grasp point along the approach
+  pregrasp_distance: 0.10         # m, stand-off of the pre-grasp pose along -approach
+  wrist_margin: 0.1               # rad, extra room the last joint keeps when turning to a grasp
+
+named_poses:
+  # Joint positions (rad); FK in control/README.md (tests/control/test_poses.py checks them).
+  # home: camera (= approach axis, hand z) looks forward and 55 deg down at the handover area
+  #   (0.55, 0, 0.30) from 0.45 m, image upright (camera x = the robot's right).
+  home: [-0.342, -1.049, 0.280, -2.311, 0.329, 1.895, 2.227]
+  # bin: TCP 0.40 m above the desk over the bin at (0, -0.45), hand pointing straight down.
+  bin: [-0.722, -0.474, -0.727, -2.234, -0.322, 1.853, 1.581]
+  # start: Franka's "ready" pose (arm upright, hand down at (0.31, 0, 0.49)).
+  start: [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]

@@ -1,0 +1,138 @@
+"""Twist -> joint velocities: damped least squares, null-space posture, limit saturation.
+
+``resolve(J, twist, q, dq_null, lo, hi, params)`` returns joint velocities that track the
+base-frame TCP twist ``[v; w]`` as well as the joint bounds allow:
+
+1. Task rows are weighted (orientation rows by ``orientation_weight`` m/rad) so metres and
+   radians are comparable, then solved by damped least squares
+   ``J# = J^T (J J^T + lambda^2 I)^-1``. Damping switches on smoothly only near a singularity
+   (smallest singular value below ``singular_threshold``; Chiaverini's rule), so away from
+   singularities the twist is tracked exactly.
+2. A secondary joint velocity ``dq_null`` (posture, joint-limit repulsion and the gradient of
+   log-manipulability to steer away from singularities such as the Panda's wrist at q6 = pi, see
+   :func:`null_space_velocity`) is projected into the task's exact null space (from the
+   undamped SVD, so it never leaks into the task).
+3. Saturation in the null space (Flacco et al.'s SNS, simplified): a joint that would exceed
+   its bound is fixed at the bound and the task is re-solved with the remaining joints, so the
+   other joints make up for it and the TCP keeps its twist.
+4. Whatever still does not fit is scaled down uniformly (control.limits), never clipped per joint.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable, Optional
+
+import numpy as np
+
+from control.kinematics import JointLimits
+from control.limits import uniform_scale
+
+
+@dataclass(frozen=True)
+class DlsParams:
+    damping: float  # max damping lambda at a singularity
+    singular_threshold: float  # sigma_min below which damping ramps in
+    orientation_weight: float  # m/rad
+    posture: np.ndarray  # (7,) rest posture for the null-space task
+    posture_gain: float  # 1/s
+    limit_gain: float  # 1/s
+    limit_zone: float  # rad
+    null_max_speed: float  # rad/s
+    manipulability_gain: float = 0.0  # rad/s per unit d(log w)/dq: steers away from singularities
+    manipulability_zone: float = 0.0  # the gradient is used only while sigma_min is below this
+
+
+def damped_pinv(J: np.ndarray, damping: float, threshold: float) -> np.ndarray:
+    """Damped pseudo-inverse with damping only where sigma_min < threshold."""
+    return _damped_pinv_and_projector(J, damping, threshold)[0]
+
+
+def _damped_pinv_and_projector(J: np.ndarray, damping: float, threshold: float,
+                               rank_tol: float = 1e-6) -> tuple[np.ndarray, np.ndarray]:
+    """(damped pseudo-inverse, exact null-space projector I - V_r V_r^T) from one SVD.
+
+    The projector uses the undamped row space, so a null-space motion never leaks into the task
+    (a projector built from the damped inverse would, and fight the task near singularities).
+    """
+    U, S, Vt = np.linalg.svd(J, full_matrices=True)
+    r = S.size
+    smin = float(S[-1]) if r else 0.0
+    lam2 = 0.0
+    if smin < threshold:
+        lam2 = (1.0 - (smin / threshold) ** 2) * damping**2
+    denom = S**2 + lam2
+    inv = np.where(denom > 1e-18, S / np.maximum(denom, 1e-18), 0.0)
+    pinv = (Vt[:r].T * inv) @ U[:, :r].T
+    Vr = Vt[:r][S > rank_tol]
+    N = np.eye(J.shape[1]) - Vr.T @ Vr
+    return pinv, N
+
+
+def task_weights(p: DlsParams) -> np.ndarray:
+    w = p.orientation_weight
+    return np.array([1.0, 1.0, 1.0, w, w, w])
+
+
+def log_manipulability(J: np.ndarray, weights: np.ndarray) -> float:
+    """log sqrt(det(Jw Jw^T)) of the weighted Jacobian (-inf at a singularity)."""
+    Jw = J * weights[:, None]
+    sign, logdet = np.linalg.slogdet(Jw @ Jw.T)
+    return 0.5 * logdet if sign > 0 else -np.inf
+
+
+def manipulability_gradient(jacobian: Callable[[np.ndarray], np.ndarray], q: np.ndarray,
+                            weights: np.ndarray, eps: float = 1e-4) -> np.ndarray:
+    """Central-difference gradient of :func:`log_manipulability` with respect to q."""
+    g = np.zeros(q.size)
+    for i in range(q.size):
+        dq = np.zeros(q.size)
+        dq[i] = eps
+        hi = log_manipulability(jacobian(q + dq), weights)
+        lo = log_manipulability(jacobian(q - dq), weights)
+        if np.isfinite(hi) and np.isfinite(lo):
+            g[i] = (hi - lo) / (2 * eps)
+    return g
+
+
+def null_space_velocity(q: np.ndarray, limits: JointLimits, p: DlsParams,
+                        manip_grad: Optional[np.ndarray] = None) -> np.ndarray:
+    """Secondary task: pull toward ``p.posture``, push away from position limits and (with a
+    gradient of log-manipulability) away from singularities."""
+    dq = p.posture_gain * (p.posture - q)
+    if manip_grad is not None:
+        dq = dq + p.manipulability_gain * manip_grad
+    near_lo = np.maximum(p.limit_zone - (q - limits.lower), 0.0)
+    near_hi = np.maximum(p.limit_zone - (limits.upper - q), 0.0)
+    dq = dq + p.limit_gain * (near_lo - near_hi)
+    n = float(np.max(np.abs(dq))) if dq.size else 0.0
+    if n > p.null_max_speed:
+        dq = dq * (p.null_max_speed / n)
+    return dq
+
+
+def resolve(J: np.ndarray, twist: np.ndarray, dq_null: np.ndarray, lo: np.ndarray,
+            hi: np.ndarray, p: DlsParams) -> tuple[np.ndarray, float, int]:
+    """Joint velocities for ``twist`` inside [lo, hi]: (dq, uniform scale, joints saturated)."""
+    n = J.shape[1]
+    w = task_weights(p)
+    Jw = J * w[:, None]
+    xw = twist * w
+    free = np.ones(n, dtype=bool)
+    fixed = np.zeros(n)
+    dq = np.zeros(n)
+    for _ in range(n):
+        Jf = Jw[:, free]
+        pinv, N = _damped_pinv_and_projector(Jf, p.damping, p.singular_threshold)
+        dq = fixed.copy()
+        task = pinv @ (xw - Jw @ fixed)
+        null = N @ dq_null[free]
+        dq[free] = task + null
+        over = np.where(free, np.maximum(dq - hi, lo - dq), -np.inf)
+        i = int(np.argmax(over))
+        if over[i] <= 1e-12 or free.sum() <= 1:
+            break
+        fixed[i] = np.clip(dq[i], lo[i], hi[i])
+        free[i] = False
+    s = uniform_scale(dq, lo, hi)
+    return dq * s, s, int(n - free.sum())

@@ -1,0 +1,249 @@
+"""Position-based visual servoing of the TCP toward a target pose (one pure step at a time).
+
+Usage (one call per control period, e.g. 100 Hz)::
+
+    kin = Kinematics.from_config(cfg)
+    params = ServoParams.from_config(cfg)            # law from servo.law (default "sqrt")
+    baseline = params.with_law("p")                  # the paper's P-0.6 driver
+    cmd = None
+    while True:
+        cmd = servo_step(kin, robot.state(), T_base_target, params, dt, prev=cmd)
+        robot.command_joint_velocity(cmd.dq)
+        if cmd.converged: break
+
+``servo_step`` is a pure function of (robot state, target, parameters, dt, previous command):
+it reads ``state.q`` (the TCP pose is recomputed by FK from q, so the controller and its
+Jacobian agree) and returns a :class:`ServoCommand` with the joint velocities, the shaped
+TCP twist, the errors and whether the target is reached. Pass the previous command back as
+``prev`` so the acceleration limits apply to what was commanded; without it the measured
+``state.dq`` is used.
+
+Twist laws (``servo.law``):
+
+- ``p``: the paper's driver, twist = gain * pose error (gain 0.6 /s), capped at 0.5 m/s and
+  0.5 rad/s. Exponential approach: slow far from the target, and slower still near it.
+- ``sqrt`` (default): time-optimal braking. The speed is the largest that can still brake to
+  rest at the target (or to the slow-zone speed at the slow-zone edge) at ``brake_fraction`` of
+  the acceleration limit: ``min(v_max, sqrt(2 a d), final_gain d)``; the linear term makes the
+  last millimetres converge smoothly at the control rate instead of chattering.
+
+Both laws then apply the same safety shaping: the slow zone (within ``slow_zone.radius`` of the
+target the TCP speed is capped at ``slow_zone.max_linear_speed``, judged one step ahead so the
+cap holds over the whole zone), the Cartesian acceleration limits, damped least squares with a
+null-space posture/limit task (control.dls), and joint position/velocity/acceleration limits by
+uniform scaling (control.limits).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from typing import Optional
+
+import numpy as np
+
+from control.dls import (DlsParams, manipulability_gradient, null_space_velocity, resolve,
+                         task_weights)
+from control.kinematics import Kinematics
+from control.limits import limit_rate, uniform_scale, velocity_bounds
+from control.poses import named_pose
+from control.se3 import pose_error
+from h2r_bt.config import get
+from h2r_bt.errors import H2RError
+from h2r_bt.ports import RobotState
+
+LAWS = ("sqrt", "p")
+
+
+@dataclass(frozen=True)
+class ServoParams:
+    """Servo gains and limits (robot.yaml ``servo``); see the YAML for units."""
+
+    rate: float
+    law: str
+    gain: float
+    final_gain: float
+    max_linear_speed: float
+    max_angular_speed: float
+    max_linear_accel: float
+    max_angular_accel: float
+    brake_fraction: float
+    slow_radius: float
+    slow_linear_speed: float
+    slow_angular_speed: float
+    tol_position: float
+    tol_angle: float
+    dls: DlsParams
+
+    @classmethod
+    def from_config(cls, cfg: dict, law: Optional[str] = None) -> "ServoParams":
+        s = get(cfg, "servo")
+        ns = get(cfg, "servo.null_space")
+        p = cls(
+            rate=float(s["rate"]),
+            law=str(law if law is not None else s["law"]),
+            gain=float(s["gain"]),
+            final_gain=float(s["final_gain"]),
+            max_linear_speed=float(s["max_linear_speed"]),
+            max_angular_speed=float(s["max_angular_speed"]),
+            max_linear_accel=float(s["max_linear_accel"]),
+            max_angular_accel=float(s["max_angular_accel"]),
+            brake_fraction=float(s["brake_fraction"]),
+            slow_radius=float(get(cfg, "servo.slow_zone.radius")),
+            slow_linear_speed=float(get(cfg, "servo.slow_zone.max_linear_speed")),
+            slow_angular_speed=float(get(cfg, "servo.slow_zone.max_angular_speed")),
+            tol_position=float(get(cfg, "servo.tolerance.position")),
+            tol_angle=float(get(cfg, "servo.tolerance.angle")),
+            dls=DlsParams(
+                damping=float(get(cfg, "servo.dls.damping")),
+                singular_threshold=float(get(cfg, "servo.dls.singular_threshold")),
+                orientation_weight=float(get(cfg, "servo.dls.orientation_weight")),
+                posture=named_pose(cfg, str(ns["posture"])),
+                posture_gain=float(ns["posture_gain"]),
+                limit_gain=float(ns["limit_gain"]),
+                limit_zone=float(ns["limit_zone"]),
+                null_max_speed=float(ns["max_speed"]),
+                manipulability_gain=float(ns["manipulability_gain"]),
+                manipulability_zone=float(ns["manipulability_zone"]),
+            ),
+        )
+        p.check()
+        return p
+
+    def with_law(self, law: str) -> "ServoParams":
+        out = replace(self, law=law)
+        out.check()
+        return out
+
+    def check(self) -> None:
+        if self.law not in LAWS:
+            raise H2RError(f"servo.law: unknown law '{self.law}' (known: {', '.join(LAWS)})")
+        if not 0.0 < self.brake_fraction <= 1.0:
+            raise H2RError("servo.brake_fraction must be in (0, 1]")
+        if self.final_gain * (1.0 / self.rate) >= 1.0 or self.gain / self.rate >= 1.0:
+            raise H2RError("servo gains must stay below the control rate (gain/rate < 1)")
+
+    @property
+    def dt(self) -> float:
+        return 1.0 / self.rate
+
+
+@dataclass(frozen=True)
+class ServoCommand:
+    """One servo step's output. ``twist`` is the shaped TCP twist [v; w] (base axes) asked of
+    the arm; ``executed_twist`` = J dq is what the limited ``dq`` really does (the next step's
+    acceleration limits start from it); ``scale`` < 1 means the joint limits slowed the arm;
+    ``saturated`` counts joints held at a bound by the null-space saturation."""
+
+    dq: np.ndarray
+    twist: np.ndarray
+    executed_twist: np.ndarray
+    position_error: float
+    angle_error: float
+    converged: bool
+    scale: float
+    saturated: int
+
+
+def _speed_profile(d: float, v_max: float, accel: float, final_gain: float,
+                   slow_radius: float, slow_speed: float) -> float:
+    """Largest speed at distance ``d`` that brakes to rest at 0 and to ``slow_speed`` at the
+    slow-zone edge with deceleration ``accel`` (the sqrt law)."""
+    s = min(v_max, math.sqrt(2.0 * accel * d), final_gain * d)
+    if d <= slow_radius:
+        return min(s, slow_speed)
+    return min(s, math.sqrt(slow_speed**2 + 2.0 * accel * (d - slow_radius)))
+
+
+def slow_zone_distance(d: float, speed: float, p: ServoParams, dt: float) -> tuple[float, bool]:
+    """(distance one step ahead, inside the slow zone?): the zone is judged on where the TCP
+    will be after this period at its current speed, so the cap holds over the whole zone."""
+    d_next = max(d - speed * dt, 0.0)
+    return d_next, d_next <= p.slow_radius
+
+
+def _cap(vec: np.ndarray, limit: float) -> np.ndarray:
+    n = float(np.linalg.norm(vec))
+    return vec * (limit / n) if n > limit else vec
+
+
+def shape_twist(e_pos: np.ndarray, e_rot: np.ndarray, prev_twist: np.ndarray,
+                p: ServoParams, dt: float) -> np.ndarray:
+    """Desired TCP twist from the pose error: the law, the slow zone, the acceleration limits."""
+    d = float(np.linalg.norm(e_pos))
+    th = float(np.linalg.norm(e_rot))
+    v_prev, w_prev = prev_twist[:3], prev_twist[3:]
+    speed_prev = float(np.linalg.norm(v_prev))
+    d_next, in_zone = slow_zone_distance(d, speed_prev, p, dt)
+    # Outside the zone the angular speed is capped so that it can brake to the zone's angular
+    # cap by the time the TCP enters the zone (at its current speed).
+    alpha = p.brake_fraction * p.max_angular_accel
+    t_zone = max(d_next - p.slow_radius, 0.0) / max(speed_prev, 1e-6)
+    w_cap = p.slow_angular_speed if in_zone else min(p.max_angular_speed,
+                                                     p.slow_angular_speed + alpha * t_zone)
+    if p.law == "p":
+        v = _cap(p.gain * e_pos, p.max_linear_speed)
+        w = _cap(p.gain * e_rot, w_cap)
+        if in_zone:
+            v = _cap(v, p.slow_linear_speed)
+    else:
+        a = p.brake_fraction * p.max_linear_accel
+        speed = _speed_profile(d_next, p.max_linear_speed, a, p.final_gain,
+                               p.slow_radius, p.slow_linear_speed)
+        # Keep the final linear term on the true distance so the last step does not overshoot.
+        speed = min(speed, p.final_gain * d)
+        v = e_pos * (speed / d) if d > 1e-12 else np.zeros(3)
+        omega = min(w_cap, math.sqrt(2.0 * alpha * th), p.final_gain * th)
+        w = e_rot * (omega / th) if th > 1e-12 else np.zeros(3)
+    # Cartesian acceleration limits: move from the previous twist by at most a*dt.
+    v = v_prev + _cap(v - v_prev, p.max_linear_accel * dt)
+    w = w_prev + _cap(w - w_prev, p.max_angular_accel * dt)
+    if in_zone:  # the cap wins over the acceleration limit
+        v = _cap(v, p.slow_linear_speed)
+        w = _cap(w, p.slow_angular_speed)
+    return np.concatenate([v, w])
+
+
+def servo_step(kin: Kinematics, state: RobotState, target: np.ndarray, params: ServoParams,
+               dt: float, prev: Optional[ServoCommand] = None) -> ServoCommand:
+    """One PBVS period: joint velocities moving the TCP toward ``target`` (4x4, base frame)."""
+    q = np.asarray(state.q, dtype=float)
+    T, J = kin.fk_jacobian(q)
+    e_pos, e_rot = pose_error(T, target)
+    if prev is not None:
+        prev_twist, dq_prev = prev.executed_twist, prev.dq
+    else:
+        dq_prev = np.asarray(state.dq, dtype=float)
+        prev_twist = J @ dq_prev
+    twist = shape_twist(e_pos, e_rot, prev_twist, params, dt)
+    limits = kin.limits
+    lo, hi = velocity_bounds(q, limits, dt)
+    grad = None
+    if params.dls.manipulability_gain > 0.0:
+        weights = task_weights(params.dls)
+        if np.linalg.svd(J * weights[:, None], compute_uv=False)[-1] < params.dls.manipulability_zone:
+            grad = manipulability_gradient(kin.jacobian, q, weights)
+    dq_null = null_space_velocity(q, limits, params.dls, grad)
+    dq, s, saturated = resolve(J, twist, dq_null, lo, hi, params.dls)
+    dq = limit_rate(dq, dq_prev, limits.acceleration, dt)
+    s2 = uniform_scale(dq, lo, hi)
+    dq = dq * s2
+    # Hard guarantee of the slow-zone caps on what the arm will really do (scaling down is always
+    # inside the joint limits).
+    pe, ae = float(np.linalg.norm(e_pos)), float(np.linalg.norm(e_rot))
+    if slow_zone_distance(pe, float(np.linalg.norm(prev_twist[:3])), params, dt)[1]:
+        ex = J @ dq
+        f = min(1.0, params.slow_linear_speed / max(float(np.linalg.norm(ex[:3])), 1e-12),
+                params.slow_angular_speed / max(float(np.linalg.norm(ex[3:])), 1e-12))
+        dq = dq * f
+        s2 *= f
+    return ServoCommand(
+        dq=dq,
+        twist=twist,
+        executed_twist=J @ dq,
+        position_error=pe,
+        angle_error=ae,
+        converged=pe <= params.tol_position and ae <= params.tol_angle,
+        scale=s * s2,
+        saturated=saturated,
+    )

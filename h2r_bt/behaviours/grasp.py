@@ -1,0 +1,128 @@
+"""Choosing the grasp: the paper's 5-frame window (open loop) and a tracker (closed loop)."""
+
+from __future__ import annotations
+
+import numpy as np
+from py_trees.common import Status
+
+from h2r_bt.behaviours import keys
+from h2r_bt.registry import register_behaviour
+from h2r_bt.behaviours.base import H2RBehaviour, OutcomeMixin
+from h2r_bt.behaviours.grasp_window import filter_window
+from h2r_bt.behaviours.perception import fresh_view
+
+
+@register_behaviour("SelectGrasp")
+class SelectGrasp(H2RBehaviour, OutcomeMixin):
+    """Collect a window of grasps from consecutive fresh frames, filter, write the mean.
+
+    Each new frame (by sequence number) with a grasp joins the window. When ``window`` grasps
+    are in, frames deviating from the mean by more than ``max_position_dev`` m in any axis (or
+    ``max_quaternion_dev`` in any quaternion component) are dropped; if at least ``min_kept``
+    remain their mean becomes ``grasp`` and the node succeeds, otherwise a new window starts.
+    Fails with ``detection_fail`` when no window is accepted within ``timeout_s``.
+    """
+
+    PARAMS = {
+        "window": (int, 5, "frames per window (the paper: 5)"),
+        "max_position_dev": (float, 0.07, "drop a frame this far from the mean in any axis (m)"),
+        "max_quaternion_dev": (float, 0.2, "drop a frame whose quaternion deviates this much"),
+        "min_kept": (int, 3, "fewer frames left than this: start a new window"),
+        "timeout_s": (float, 30.0, "detection fail when no window is accepted in time (s)"),
+        "max_age_s": (float, 0.2, "frames older than this do not count (s)"),
+    }
+
+    READS = (keys.PERCEPTION,)
+    WRITES = (keys.GRASP, keys.GRASP_FROZEN, keys.OUTCOME, keys.REASONS)
+
+    def start(self) -> None:
+        self.t0 = self.now()
+        self.window: list = []
+        self.last_seq = None
+        self.rejected = 0
+
+    def update(self) -> Status:
+        p = self.params
+        view = fresh_view(self, p["max_age_s"])
+        if view is not None and view.grasp is not None and view.seq != self.last_seq:
+            self.last_seq = view.seq
+            self.window.append(view.grasp)
+            if len(self.window) >= p["window"]:
+                result = filter_window(self.window, p["max_position_dev"],
+                                       p["max_quaternion_dev"], p["min_kept"])
+                self.window = []
+                if result.grasp is not None:
+                    self.write(keys.GRASP, result.grasp)
+                    self.write(keys.GRASP_FROZEN, False)
+                    self.timeline.add(self.now(), "grasp_selected", seq=result.grasp.seq,
+                                   position=[round(float(v), 4) for v in result.grasp.position],
+                                   dropped=len(result.dropped), rejected_windows=self.rejected)
+                    self.feedback_message = (f"grasp at {np.round(result.grasp.position, 3)}, "
+                                             f"{len(result.dropped)} dropped")
+                    return Status.SUCCESS
+                self.rejected += 1
+                self.timeline.add(self.now(), "grasp_window_rejected", reason=result.reason)
+        if self.now() - self.t0 >= p["timeout_s"]:
+            self.set_outcome("detection_fail",
+                             f"no stable grasp within {p['timeout_s']:g} s "
+                             f"({self.rejected} windows rejected)")
+            return Status.FAILURE
+        return self.say(f"window {len(self.window)}/{p['window']}, {self.rejected} rejected")
+
+
+@register_behaviour("TrackGrasp")
+class TrackGrasp(H2RBehaviour):
+    """Closed loop: keep re-selecting the grasp from fresh frames while approaching; freeze late.
+
+    A sliding window of the last ``window`` grasps is filtered as in :class:`SelectGrasp`; an
+    accepted mean replaces ``grasp`` unless it jumps more than ``max_jump`` m (a different grasp
+    on the object, not the object moving). Once the TCP is within ``freeze_distance`` m of the
+    target the grasp is frozen for the rest of the approach (``grasp_frozen``), since the camera
+    nears its blind zone. Always RUNNING: losing perception is MonitorPerception's business.
+    """
+
+    PARAMS = {
+        "window": (int, 3, "sliding window of the newest grasps"),
+        "max_position_dev": (float, 0.07, "outlier threshold per axis (m)"),
+        "max_quaternion_dev": (float, 0.2, "outlier threshold per quaternion component"),
+        "min_kept": (int, 2, "fewer survivors than this: keep the old grasp"),
+        "max_jump": (float, 0.10, "ignore a new grasp this far from the current one (m)"),
+        "freeze_distance": (float, 0.06, "freeze the grasp when the TCP is this close (m)"),
+        "max_age_s": (float, 0.2, "frames older than this do not count (s)"),
+    }
+
+    READS = (keys.PERCEPTION, keys.GRASP, keys.APPROACH)
+    WRITES = (keys.GRASP, keys.GRASP_FROZEN)
+
+    def start(self) -> None:
+        self.window: list = []
+        self.last_seq = None
+        self.updates = 0
+        self.write(keys.GRASP_FROZEN, False)
+
+    def update(self) -> Status:
+        p = self.params
+        approach = self.read(keys.APPROACH, {})
+        if self.read(keys.GRASP_FROZEN, False):
+            return self.say(f"frozen after {self.updates} updates")
+        if approach.get("distance", np.inf) < p["freeze_distance"]:
+            self.write(keys.GRASP_FROZEN, True)
+            self.timeline.add(self.now(), "grasp_frozen", distance=round(float(approach["distance"]), 4),
+                           updates=self.updates)
+            return self.say(f"frozen after {self.updates} updates")
+        view = fresh_view(self, p["max_age_s"])
+        if view is None or view.grasp is None or view.seq == self.last_seq:
+            return self.say(f"tracking ({self.updates} updates)")
+        self.last_seq = view.seq
+        self.window = (self.window + [view.grasp])[-p["window"]:]
+        if len(self.window) < p["window"]:
+            return self.say(f"tracking, window {len(self.window)}/{p['window']}")
+        result = filter_window(self.window, p["max_position_dev"], p["max_quaternion_dev"],
+                               p["min_kept"])
+        current = self.read(keys.GRASP)
+        if result.grasp is not None and (
+                current is None
+                or np.linalg.norm(result.grasp.position - current.position) <= p["max_jump"]):
+            self.write(keys.GRASP, result.grasp)
+            self.updates += 1
+        return self.say(f"tracking ({self.updates} updates)")

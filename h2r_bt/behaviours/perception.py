@@ -1,0 +1,110 @@
+"""Behaviours that read perception: the per-tick gatherer, waiting for an object, staleness.
+
+The gatherer is the only node that touches the perception source; everything else reads the
+``perception`` key it writes, so one tick decides on one snapshot (py_trees_ros's data
+gathering pattern). Worker threads never write the blackboard.
+"""
+
+from __future__ import annotations
+
+from py_trees.common import Status
+
+from h2r_bt.behaviours import keys
+from h2r_bt.registry import register_behaviour
+from h2r_bt.behaviours.base import H2RBehaviour, OutcomeMixin
+from h2r_bt.behaviours.view import PerceptionView, from_snapshot
+
+
+@register_behaviour("GatherPerception")
+class GatherPerception(H2RBehaviour):
+    """Copy the newest consistent perception snapshot and the robot state onto the blackboard.
+
+    Put it first under a memory-less root sequence so it runs at the start of every tick.
+    Always succeeds; an empty snapshot (no frame yet) becomes an empty view.
+    """
+
+    WRITES = (keys.PERCEPTION, keys.ROBOT_STATE)
+
+    def update(self) -> Status:
+        view = from_snapshot(self.perception.snapshot())
+        self.write(keys.PERCEPTION, view)
+        self.write(keys.ROBOT_STATE, self.robot.state())
+        self.feedback_message = f"frame {view.seq}"
+        return Status.SUCCESS
+
+
+def fresh_view(node: H2RBehaviour, max_age_s: float) -> PerceptionView | None:
+    """This tick's view if its frame is younger than ``max_age_s``, else None."""
+    view = node.read(keys.PERCEPTION)
+    if view is None or view.frame is None or view.age(node.now()) > max_age_s:
+        return None
+    return view
+
+
+@register_behaviour("WaitForObject")
+class WaitForObject(H2RBehaviour, OutcomeMixin):
+    """Hold the arm still until a graspable object is seen; detection fail after a timeout.
+
+    Succeeds on the first fresh frame with an object detection *and* a grasp on it. The arm is
+    stopped while waiting (the paper's first safety rule: no motion before a graspable object).
+    Fails after ``timeout_s`` on the run's clock, writing outcome ``detection_fail``.
+
+    Params: ``timeout_s`` (30 s, the paper), ``max_age_s`` (frames older than this don't count).
+    """
+
+    PARAMS = {
+        "timeout_s": (float, 30.0, "detection fail after this long without a graspable object (s)"),
+        "max_age_s": (float, 0.2, "frames older than this do not count (s)"),
+    }
+
+    WRITES = (keys.OUTCOME, keys.REASONS)
+    READS = (keys.PERCEPTION, keys.ROBOT_STATE)
+
+    def start(self) -> None:
+        self.t0 = self.now()
+        self.robot.stop()
+
+    def update(self) -> Status:
+        view = fresh_view(self, self.params["max_age_s"])
+        if view is not None and view.detected and view.grasp is not None:
+            self.timeline.add(self.now(), "object_detected", seq=view.seq, stamp=view.stamp)
+            self.feedback_message = f"object in frame {view.seq}"
+            return Status.SUCCESS
+        waited = self.now() - self.t0
+        if waited >= self.params["timeout_s"]:
+            self.set_outcome("detection_fail",
+                             f"no graspable object detected within {self.params['timeout_s']:g} s")
+            return Status.FAILURE
+        return self.say(f"waiting for an object ({waited:.1f} s)")
+
+
+@register_behaviour("MonitorPerception")
+class MonitorPerception(H2RBehaviour, OutcomeMixin):
+    """Stop the arm when perception goes stale; RUNNING while frames are fresh.
+
+    Fails (an abort: the arm is stopped at once) when the frame behind this tick's consistent
+    snapshot is older than ``max_age_s`` on the run's clock (frames stopped, or a worker fell
+    behind or hung), or when a perception worker reports an error. Run it in parallel with any
+    motion that relies on perception.
+    """
+
+    PARAMS = {
+        "max_age_s": (float, 0.1, "stop the arm when the newest frame is older than this (s)"),
+    }
+
+    READS = (keys.PERCEPTION,)
+    WRITES = (keys.ABORT,)
+
+    def update(self) -> Status:
+        view = self.read(keys.PERCEPTION)
+        limit = self.params["max_age_s"]
+        if view is None or view.frame is None:
+            return self.abort("no camera frame")
+        age = view.age(self.now())
+        if age > limit:
+            return self.abort(f"perception stale: newest frame {age * 1000:.0f} ms old "
+                              f"(limit {limit * 1000:.0f} ms)")
+        if view.errors:
+            name, text = sorted(view.errors.items())[0]
+            return self.abort(f"perception worker {name} failed: {text}")
+        return self.say(f"fresh ({age * 1000:.0f} ms)")

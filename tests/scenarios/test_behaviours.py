@@ -1,0 +1,351 @@
+"""Behaviour logic with small fakes of the ports (the scenario tests use the real sim)."""
+
+import numpy as np
+import py_trees
+import pytest
+from py_trees.common import Status
+
+from h2r_bt.behaviours import (CloseGripper, GatherPerception, MonitorDeviation,
+                               MonitorHumanProximity, MonitorPerception, MoveToNamedPose,
+                               RestartAfterAbort, ResumeAfterRecovery, RobotFault, SelectGrasp,
+                               ServoToGrasp, TrackGrasp, WaitForObject, keys)
+from h2r_bt.behaviours.view import PerceptionView
+from h2r_bt.leaves import WaitFor
+from h2r_bt.ports import RobotError
+from scenario_fakes import make_frame, make_grasp, make_rig
+
+
+@pytest.fixture(autouse=True)
+def clean_blackboard():
+    py_trees.blackboard.Blackboard.clear()
+    yield
+    py_trees.blackboard.Blackboard.clear()
+
+
+def tree_of(rig, *leaves, memory=False):
+    """A root sequence: gatherer first, then the leaves (as the YAML trees do)."""
+    root = py_trees.composites.Sequence("root", memory=memory,
+                                        children=[GatherPerception("gather", ctx=rig.ctx), *leaves])
+    tree = py_trees.trees.BehaviourTree(root)
+    tree.setup(context=rig.ctx)
+    return tree
+
+
+def bb(key):
+    return py_trees.blackboard.Blackboard.get("/" + key)
+
+
+def view_with(seq, stamp, grasp=None, detected=True, depth=0.45, human=None):
+    frame = make_frame(seq, stamp, depth)
+    obj = np.zeros(frame.depth.shape, bool) if detected else None
+    return PerceptionView(seq=seq, stamp=stamp, frame=frame, object_mask=obj, grasp=grasp,
+                          body_mask=human, hand_mask=None)
+
+
+def run(tree, rig, ticks, feed=None):
+    for i in range(ticks):
+        if feed:
+            feed(i)
+        tree.tick()
+        if tree.root.status != Status.RUNNING:
+            return i
+        rig.step()
+    return ticks
+
+
+def test_wait_for_object_holds_still_and_times_out_on_the_clock():
+    rig = make_rig()
+    node = WaitForObject("wait", ctx=rig.ctx, timeout_s=2.0)
+    tree = tree_of(rig, node)
+    rig.perception.view = view_with(0, 0.0, grasp=None, detected=False)
+
+    def feed(i):  # fresh frames without any object
+        rig.perception.view = view_with(i, rig.clock.now(), detected=False)
+
+    n = run(tree, rig, 200, feed)
+    assert tree.root.status == Status.FAILURE
+    assert 2.0 <= rig.clock.now() <= 2.0 + 2 * rig.dt
+    assert n < 200
+    assert bb(keys.OUTCOME) == "detection_fail"
+    assert rig.robot.commands == 0 and np.all(rig.robot.q == 0)
+
+
+def test_wait_for_object_needs_a_grasp_on_a_fresh_detection():
+    rig = make_rig()
+    tree = tree_of(rig, WaitForObject("wait", ctx=rig.ctx))
+    g = make_grasp([0.55, 0, 0.3])
+    rig.perception.view = view_with(0, -1.0, grasp=g)  # 1 s old: stale
+    tree.tick()
+    assert tree.root.status == Status.RUNNING
+    rig.perception.view = view_with(1, 0.0, grasp=None)  # detected, no grasp yet
+    tree.tick()
+    assert tree.root.status == Status.RUNNING
+    rig.perception.view = view_with(2, 0.0, grasp=g)
+    tree.tick()
+    assert tree.root.status == Status.SUCCESS
+    assert rig.timeline.first("object_detected")["seq"] == 2
+
+
+def test_select_grasp_uses_five_distinct_frames_and_drops_outliers():
+    rig = make_rig()
+    tree = tree_of(rig, SelectGrasp("select", ctx=rig.ctx))
+    # one outlier 0.16 m off in x; the others within 0.07 m of the window mean (0.59)
+    pts = [[0.55, 0, 0.30], [0.55, 0, 0.30], [0.56, 0, 0.31], [0.75, 0, 0.30], [0.54, 0, 0.29]]
+    ticks = 0
+    for i, p in enumerate(pts):
+        rig.perception.view = view_with(i, rig.clock.now(),
+                                        grasp=make_grasp(p, seq=i, stamp=rig.clock.now()))
+        for _ in range(2):  # the same frame twice: counted once
+            tree.tick()
+            ticks += 1
+            if tree.root.status != Status.RUNNING:
+                break
+            rig.step()
+    assert tree.root.status == Status.SUCCESS
+    assert ticks == 9  # the 5th distinct frame completes the window on its first tick
+    g = bb(keys.GRASP)
+    assert np.allclose(g.position, np.mean([pts[i] for i in (0, 1, 2, 4)], axis=0))
+    assert g.seq == 4
+
+
+def test_select_grasp_starts_a_new_window_when_too_many_dropped():
+    rig = make_rig()
+    tree = tree_of(rig, SelectGrasp("select", ctx=rig.ctx))
+    noisy = [[0.55, 0, 0.3], [0.85, 0, 0.3], [0.25, 0, 0.3], [0.55, 0.3, 0.3], [0.55, -0.3, 0.3]]
+    seq = 0
+    for p in noisy + [[0.55, 0, 0.3]] * 5:
+        rig.perception.view = view_with(seq, rig.clock.now(),
+                                        grasp=make_grasp(p, seq=seq, stamp=rig.clock.now()))
+        seq += 1
+        tree.tick()
+        rig.step()
+    assert tree.root.status == Status.SUCCESS
+    assert bb(keys.GRASP).seq == 9
+    assert rig.timeline.first("grasp_window_rejected") is not None
+
+
+def test_servo_slows_in_the_zone_and_succeeds_at_the_grasp():
+    rig = make_rig()
+    start = rig.robot.T_ee()[:3, 3]
+    target = start + np.array([0.2, 0, 0])
+    py_trees.blackboard.Blackboard.set("/" + keys.GRASP, make_grasp(target))
+    node = ServoToGrasp("servo", ctx=rig.ctx)
+    tree = tree_of(rig, node)
+    speeds = []
+    for _ in range(600):
+        tree.tick()
+        if tree.root.status != Status.RUNNING:
+            break
+        p = rig.robot.T_ee()[:3, 3]
+        if np.linalg.norm(target - p) < 0.069:
+            speeds.append(np.linalg.norm(rig.robot.dq[:3]))
+        rig.step()
+    assert tree.root.status == Status.SUCCESS
+    assert np.linalg.norm(rig.robot.T_ee()[:3, 3] - target) <= 0.005
+    assert speeds and max(speeds) <= 0.05 + 1e-9
+    assert np.all(rig.robot.dq == 0)  # stopped at the grasp
+    assert rig.motion.last_servo_params == {"slow_zone": 0.07, "slow_speed": 0.05}
+    assert rig.timeline.first("motion_started") is not None
+
+
+def test_interrupted_motion_stops_the_arm():
+    rig = make_rig()
+    py_trees.blackboard.Blackboard.set("/" + keys.GRASP,
+                                       make_grasp(rig.robot.T_ee()[:3, 3] + [0.3, 0, 0]))
+    servo = ServoToGrasp("servo", ctx=rig.ctx)
+    tree = tree_of(rig, servo)
+    for _ in range(5):
+        tree.tick()
+        rig.step()
+    assert np.any(rig.robot.dq != 0)
+    servo.stop(Status.INVALID)  # what a failing monitor in the parallel does
+    servo.stop(Status.INVALID)  # twice: idempotent
+    assert np.all(rig.robot.dq == 0)
+
+
+def test_move_to_named_pose_does_not_move_when_already_there():
+    rig = make_rig()
+    tree = tree_of(rig, MoveToNamedPose("home", ctx=rig.ctx, pose="home"))
+    tree.tick()
+    assert tree.root.status == Status.SUCCESS
+    assert rig.robot.commands == 0
+
+
+def test_move_to_named_pose_reaches_the_pose():
+    rig = make_rig()
+    tree = tree_of(rig, MoveToNamedPose("bin", ctx=rig.ctx, pose="bin"))
+    run(tree, rig, 300)
+    assert tree.root.status == Status.SUCCESS
+    assert np.max(np.abs(rig.robot.q - rig.motion.poses["bin"])) <= 0.0087
+
+
+def test_monitor_perception_stops_the_arm_on_stale_frames():
+    rig = make_rig()
+    rig.robot.dq = np.ones(7) * 0.1
+    tree = tree_of(rig, MonitorPerception("fresh", ctx=rig.ctx, max_age_s=0.1))
+    rig.perception.view = view_with(0, 0.0)
+    n = run(tree, rig, 100)  # the frame never changes: stale after 0.1 s
+    assert tree.root.status == Status.FAILURE
+    assert 0.1 < rig.clock.now() <= 0.1 + 2 * rig.dt
+    assert np.all(rig.robot.dq == 0)
+    assert "stale" in bb(keys.ABORT)["reason"]
+    assert n < 100
+
+
+def test_monitor_perception_aborts_on_a_worker_error():
+    rig = make_rig()
+    tree = tree_of(rig, MonitorPerception("fresh", ctx=rig.ctx))
+    v = view_with(0, 0.0)
+    rig.perception.view = PerceptionView(**{**v.__dict__, "errors": {"hand": "boom"}})
+    tree.tick()
+    assert tree.root.status == Status.FAILURE
+    assert "hand" in bb(keys.ABORT)["reason"]
+
+
+def test_monitor_deviation_aborts_when_the_object_moves_away():
+    rig = make_rig()
+    g = make_grasp([0.45, 0.0, 0.3])  # straight ahead of the fake camera, 0.45 m
+    py_trees.blackboard.Blackboard.set("/" + keys.GRASP, g)
+    tree = tree_of(rig, MonitorDeviation("deviation", ctx=rig.ctx, margin=0.05, consecutive=3))
+    for i in range(10):  # object where expected
+        rig.perception.view = view_with(i, rig.clock.now(), depth=0.45)
+        tree.tick()
+        rig.step()
+    assert tree.root.status == Status.RUNNING
+    for i in range(10, 13):  # it moved: the pixel now sees the person 0.3 m behind
+        rig.perception.view = view_with(i, rig.clock.now(), depth=0.75)
+        tree.tick()
+        rig.step()
+    assert tree.root.status == Status.FAILURE
+    assert "object moved" in bb(keys.ABORT)["reason"]
+
+
+def test_monitor_deviation_ignores_a_single_bad_frame():
+    rig = make_rig()
+    py_trees.blackboard.Blackboard.set("/" + keys.GRASP, make_grasp([0.45, 0.0, 0.3]))
+    tree = tree_of(rig, MonitorDeviation("deviation", ctx=rig.ctx, consecutive=3))
+    for i, d in enumerate([0.45, 0.45, 0.8, 0.45, 0.8, 0.8, 0.45]):
+        rig.perception.view = view_with(i, rig.clock.now(), depth=d)
+        tree.tick()
+        rig.step()
+    assert tree.root.status == Status.RUNNING
+
+
+def _human_at(rows, cols, shape=(48, 64)):
+    m = np.zeros(shape, bool)
+    m[rows, cols] = True
+    return m
+
+
+def test_monitor_human_proximity_aborts_when_a_hand_moves_toward_the_grasp():
+    rig = make_rig()
+    py_trees.blackboard.Blackboard.set("/" + keys.GRASP, make_grasp([0.45, 0.0, 0.3]))
+    tree = tree_of(rig, MonitorHumanProximity("human", ctx=rig.ctx, approach_margin=0.03))
+    # grasp pixel = image centre (32, 24); fx = 615 at 0.45 m: 1 px = 0.73 mm
+    for i, col in enumerate([0, 2, 4]):  # a hand ~20 mm left of the grasp, still
+        rig.perception.view = view_with(i, rig.clock.now(),
+                                        human=_human_at(slice(20, 28), slice(col, col + 4)))
+        tree.tick()
+        rig.step()
+    assert tree.root.status == Status.RUNNING
+    for i, col in enumerate(range(8, 40, 4), start=3):  # now it moves in
+        rig.perception.view = view_with(i, rig.clock.now(),
+                                        human=_human_at(slice(20, 28), slice(col, col + 4)))
+        tree.tick()
+        rig.step()
+        if tree.root.status != Status.RUNNING:
+            break
+    assert tree.root.status == Status.FAILURE
+    assert "human" in bb(keys.ABORT)["reason"]
+
+
+def test_monitor_human_proximity_sees_the_hand_segmentation_alone():
+    rig = make_rig()
+    py_trees.blackboard.Blackboard.set("/" + keys.GRASP, make_grasp([0.45, 0.0, 0.3]))
+    tree = tree_of(rig, MonitorHumanProximity("human", ctx=rig.ctx))
+    v = view_with(0, 0.0)
+    hand = _human_at(slice(22, 26), slice(30, 34))  # on the grasp point
+    rig.perception.view = PerceptionView(**{**v.__dict__, "body_mask": np.zeros_like(hand),
+                                            "hand_mask": hand})
+    tree.tick()
+    assert tree.root.status == Status.FAILURE
+
+
+def test_close_gripper_detects_empty_and_held():
+    rig = make_rig()
+    rig.robot.width = 0.07
+    rig.robot.object_width = 0.04
+    tree = tree_of(rig, CloseGripper("close", ctx=rig.ctx))
+    run(tree, rig, 200)
+    assert tree.root.status == Status.SUCCESS
+    py_trees.blackboard.Blackboard.clear()
+    rig = make_rig()
+    rig.robot.width = 0.07
+    tree = tree_of(rig, CloseGripper("close", ctx=rig.ctx))
+    run(tree, rig, 200)
+    assert tree.root.status == Status.FAILURE
+    assert bb(keys.OUTCOME) == "grasp_fail"
+
+
+def test_wait_on_clock_reads_the_injected_clock():
+    rig = make_rig()
+    tree = tree_of(rig, WaitFor("wait", ctx=rig.ctx, params={"duration_s": 3.0}))
+    run(tree, rig, 1000)
+    assert tree.root.status == Status.SUCCESS
+    assert 3.0 <= rig.clock.now() < 3.0 + 2 * rig.dt
+
+
+def test_robot_fault_sees_errors_and_contacts():
+    rig = make_rig()
+    tree = tree_of(rig, RobotFault("fault", ctx=rig.ctx, max_force=20.0))
+    tree.tick()
+    assert tree.root.status == Status.FAILURE
+    rig.robot.error = RobotError("injected", "test", 0.0)
+    tree.tick()
+    assert tree.root.status == Status.SUCCESS and bb(keys.FAULT)["kind"] == "injected"
+    rig.robot.error = None
+    rig.robot.wrench[:3] = [0, 30.0, 0]
+    tree.tick()
+    assert tree.root.status == Status.SUCCESS and bb(keys.FAULT)["kind"] == "sensed_contact"
+
+
+def test_restart_and_recovery_accounting():
+    rig = make_rig()
+    restart = RestartAfterAbort("restart", ctx=rig.ctx, max_aborts=2)
+    tree = tree_of(rig, restart)
+    py_trees.blackboard.Blackboard.set("/" + keys.ABORT, {"reason": "x", "by": "m", "t": 0})
+    tree.tick()
+    assert restart.status == Status.FAILURE and bb(keys.ABORT) is None
+    tree.tick()
+    assert restart.status == Status.SUCCESS and bb(keys.OUTCOME) == "grasp_fail"
+    assert len(bb(keys.ABORTS)) == 2
+    py_trees.blackboard.Blackboard.clear()
+    rig = make_rig()
+    resume = ResumeAfterRecovery("resume", ctx=rig.ctx, max_recoveries=1)
+    tree = tree_of(rig, resume)
+    tree.tick()
+    assert resume.status == Status.FAILURE and bb(keys.RECOVERIES) == 1
+    tree.tick()
+    assert resume.status == Status.SUCCESS and bb(keys.OUTCOME) == "safety_stop"
+
+
+def test_track_grasp_follows_then_freezes():
+    rig = make_rig()
+    g0 = make_grasp([0.45, 0.0, 0.3])
+    py_trees.blackboard.Blackboard.set("/" + keys.GRASP, g0)
+    py_trees.blackboard.Blackboard.set("/" + keys.APPROACH, {"distance": 0.3})
+    tree = tree_of(rig, TrackGrasp("track", ctx=rig.ctx, window=3))
+    for i in range(6):  # the object drifts 1 cm per frame in y
+        g = make_grasp([0.45, 0.01 * (i + 1), 0.3], seq=i, stamp=rig.clock.now())
+        rig.perception.view = view_with(i, rig.clock.now(), grasp=g)
+        tree.tick()
+        rig.step()
+    assert np.isclose(bb(keys.GRASP).position[1], 0.05)  # mean of the last 3: 4, 5, 6 cm
+    py_trees.blackboard.Blackboard.set("/" + keys.APPROACH, {"distance": 0.05})
+    for i in range(6, 10):
+        g = make_grasp([0.45, 0.2, 0.3], seq=i, stamp=rig.clock.now())
+        rig.perception.view = view_with(i, rig.clock.now(), grasp=g)
+        tree.tick()
+        rig.step()
+    assert bb(keys.GRASP_FROZEN) is True
+    assert np.isclose(bb(keys.GRASP).position[1], 0.05)

@@ -1,0 +1,116 @@
+description: >
+  Closed-loop variant of handover.yaml (the paper's first item of future work): after the first
+  5-frame window the grasp keeps being re-selected from fresh frames during the approach and the
+  servo steers to it; it is frozen only in the last few centimetres, where the camera nears its
+  blind zone. Everything else is the open-loop tree.
+params:
+  detection_timeout_s: 30.0   # s without a graspable object -> detection fail (the paper)
+  window: 5                   # frames per grasp window (the paper)
+  outlier_m: 0.07             # m, drop a window frame this far from the mean in any axis
+  slow_zone_m: 0.07           # m, slow down in the last 7 cm (the paper)
+  slow_speed: 0.05            # m/s, speed cap inside the slow zone
+  stale_after_s: 0.1          # s, stop the arm when the newest frame is older than this
+  deviation_m: 0.05           # m, abort when the object is this far from where it should be
+  human_margin_m: 0.015       # m, abort when a human point is this close to the grasp point
+  human_approach_m: 0.03      # m, ... or came this much closer to it during the approach
+  corridor_m: 0.04            # m, ... or is this near the gripper's path
+  track_window: 3             # frames in the tracker's sliding window
+  freeze_m: 0.06              # m, stop re-selecting when the TCP is this close to the grasp
+  max_jump_m: 0.10            # m, ignore a re-selected grasp this far from the current one
+  max_aborts: 3               # aborted attempts before giving up (grasp fail)
+  max_recoveries: 2           # recoveries before giving up (safety stop)
+blackboard:
+  outcome: null
+  reasons: []
+  aborts: []
+  recoveries: 0
+root:
+  type: sequence
+  name: HandoverClosedLoop
+  params: {memory: false}     # reactive: gather first on every tick
+  children:
+    - type: GatherPerception
+      name: Gather
+    - type: selector
+      name: Safety
+      params: {memory: false} # a fault pre-empts the handover at any tick
+      children:
+        - type: sequence
+          name: OnFault
+          params: {memory: true}
+          children:
+            - type: RobotFault
+              name: Fault
+            - include: recovery.yaml
+            - type: ResumeAfterRecovery
+              name: Resume
+              params: {max_recoveries: $max_recoveries}
+        - type: failure_is_running
+          name: Restart           # a failed attempt (abort) starts again next tick
+          child:
+            type: selector
+            name: Session
+            params: {memory: true}
+            children:
+              - type: sequence
+                name: Attempt
+                params: {memory: true}
+                children:
+                  - type: MoveToNamedPose
+                    name: Home
+                    params: {pose: home}
+                  - type: OpenGripper
+                    name: Open
+                  - type: WaitForObject
+                    name: WaitForObject
+                    params: {timeout_s: $detection_timeout_s}
+                  - type: SelectGrasp
+                    name: SelectGrasp
+                    params: {window: $window, max_position_dev: $outlier_m,
+                             timeout_s: $detection_timeout_s}
+                  - type: parallel
+                    name: Approach
+                    params: {policy: SuccessOnOne}   # the servo succeeds; a monitor fails it
+                    children:
+                      - type: ServoToGrasp
+                        name: Servo
+                        params: {slow_zone: $slow_zone_m, slow_speed: $slow_speed}
+                      - type: TrackGrasp
+                        name: Track
+                        params: {window: $track_window, max_position_dev: $outlier_m,
+                                 freeze_distance: $freeze_m, max_jump: $max_jump_m}
+                      - type: MonitorPerception
+                        name: Fresh
+                        params: {max_age_s: $stale_after_s}
+                      - type: MonitorDeviation
+                        name: Deviation
+                        params: {margin: $deviation_m}
+                      - type: MonitorHumanProximity
+                        name: HumanProximity
+                        params: {margin: $human_margin_m, approach_margin: $human_approach_m,
+                                 corridor_radius: $corridor_m}
+                  - include: deliver.yaml
+              - type: sequence
+                name: Ended           # a final outcome was written: leave safely and finish
+                params: {memory: true}
+                children:
+                  - type: CheckBlackboard
+                    name: OutcomeDecided
+                    params: {key: outcome, op: "!=", value: null}
+                  - type: OpenGripper
+                    name: Open
+                  - type: MoveToNamedPose
+                    name: Home
+                    params: {pose: home}
+              - type: sequence
+                name: Aborted         # the approach was aborted: home, then try again
+                params: {memory: true}
+                children:
+                  - type: StopArm
+                    name: Stop
+                  - type: MoveToNamedPose
+                    name: Home
+                    params: {pose: home}
+                  - type: RestartAfterAbort
+                    name: Again
+                    params: {max_aborts: $max_aborts}

@@ -69,7 +69,8 @@ class OnnxDetector:
     """A COCO detector in ONNX (YOLO output layout), persons dropped, nearest first.
 
     Output layouts: ``v5`` is N x (cx, cy, w, h, objectness, class scores...), ``v8`` is
-    (4 + classes) x N without objectness (``auto`` tells them apart by shape). Boxes are in
+    (4 + classes) x N without objectness (``auto`` tells them apart by ``class_names``' length,
+    else by shape: there are more boxes than classes). Boxes are in
     network-input pixels of the letterboxed ``input_size`` square.
     """
 
@@ -102,7 +103,13 @@ class OnnxDetector:
             out = out[0]
         layout = self.layout
         if layout == "auto":
-            layout = "v8" if out.shape[0] < out.shape[1] else "v5"
+            nc = len(self.names) if self.names else None
+            if nc is not None and out.shape[1] == 5 + nc:
+                layout = "v5"
+            elif nc is not None and out.shape[0] == 4 + nc:
+                layout = "v8"
+            else:  # real detectors propose thousands of boxes for tens of classes
+                layout = "v8" if out.shape[0] < out.shape[1] else "v5"
         if layout == "v8":
             out = out.T
             scores = out[:, 4:]

@@ -46,7 +46,7 @@ segmentation:
     max_depth: 1.5           # m, skin beyond this is not the handover partner's hand
     depth_grow_m: 0.02       # also take non-skin pixels within this depth of touching skin (finger edges)
     min_area_px: 30          # at working resolution: smaller skin specks are noise
-    margin_m: 0.008          # grow the final mask by this much (at the hand's depth)
+    margin_m: 0.004          # grow the final mask by this much (at the hand's depth)
     onnx: {model: null, engine: onnxruntime, input_size: [256, 256], threshold: 0.5, class_index: 1}
   body:
     backend: layer           # layer (depth layer of the person + colours learned from it) | onnx
@@ -59,7 +59,7 @@ segmentation:
     desk_z: 0.0              # m, desk top in the base frame: points below desk_z + desk_margin
     desk_margin: 0.02        #    are the desk, never a person
     close_px: 2              # morphological closing of the mask (working resolution)
-    margin_m: 0.008          # grow the near part of the mask by this much
+    margin_m: 0.004          # grow the near part of the mask by this much
     onnx: {model: null, engine: onnxruntime, input_size: [256, 256], threshold: 0.5, class_index: 1}
 
 target:

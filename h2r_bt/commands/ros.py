@@ -3,6 +3,7 @@
 - ``h2r ros sim --scenario NAME [--seed N]``: the MuJoCo world behind the robot's topics
   (camera, joint states, errors, /clock; velocity/gripper commands; recovery service);
 - ``h2r ros run TREE [--set K=V]``: a tree against the ROS 2 ports (robot, camera, clock);
+- ``h2r ros perceive [--set K=V]``: the perception workers on the camera topics, results out;
 - ``h2r ros topics``: the topic table of ``ros2.yaml`` (after ``--ros`` overrides).
 
 ``--ros key.path=value`` overrides ``h2r_bt/config/ros2.yaml`` for one run (e.g.
@@ -42,6 +43,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                      help="stop after this many seconds on the ROS clock")
     run.add_argument("--log", default=None, help="write the JSON-lines tick log here")
     _ros_overrides(run)
+
+    perceive = sub.add_parser("perceive", help="run the perception workers on ROS camera topics "
+                              "and publish grasps + stamped results (for another machine)")
+    perceive.add_argument("--set", dest="overrides", action="append", default=[], metavar="K=V",
+                          help="perception.yaml override, e.g. detection.backend=onnx")
+    perceive.add_argument("--sim-time", action="store_true", help="follow /clock")
+    perceive.add_argument("--duration", type=float, default=None,
+                          help="stop after this many wall seconds (default: until Ctrl-C)")
+    _ros_overrides(perceive)
 
     topics = sub.add_parser("topics", help="print the topics and message types the bridge uses")
     _ros_overrides(topics)

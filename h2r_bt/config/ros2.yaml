@@ -4,6 +4,8 @@
 # either without changes. Every QoS entry: {depth: N, reliability: reliable|best_effort,
 # durability: volatile|transient_local}.
 
+base_frame: panda_link0             # frame_id of base-frame poses and wrenches
+
 nodes:
   executive: h2r_executive        # `h2r ros run`: Ros2Robot + Ros2Camera + Ros2Clock
   sim: h2r_sim_bridge             # `h2r ros sim`
@@ -69,7 +71,6 @@ sim:
   publish_camera_pose: true       # also publish T_base_camera on camera.pose.topic
   depth_encoding: 32FC1           # 32FC1 (m) or 16UC1 (mm)
   color_encoding: rgb8            # rgb8 or bgr8
-  base_frame: panda_link0
   clock_qos: {depth: 10, reliability: best_effort, durability: volatile}
   image_qos: {depth: 5, reliability: reliable, durability: volatile}
 

@@ -82,6 +82,40 @@ def _run(args: argparse.Namespace, cfg: dict) -> int:
     return run_tree(args.tree, cfg, overrides=args.overrides, max_time=args.max_time, log=args.log)
 
 
+def _perceive(args: argparse.Namespace, cfg: dict) -> int:
+    import threading
+
+    from h2r_bt.ros2.camera import Ros2Camera
+    from h2r_bt.ros2.clock import Ros2Clock
+    from h2r_bt.ros2.node import RosNode
+    from h2r_bt.ros2.perception_node import PerceptionNode
+    from h2r_bt.ros2.robot import JointStatePose
+    from perception.build import build_pipeline
+
+    if args.sim_time:
+        cfg["clock"]["use_sim_time"] = True
+    with RosNode(str(get(cfg, "nodes.perception")), use_sim_time=bool(get(cfg, "clock.use_sim_time")),
+                 threads=int(get(cfg, "run.spin_threads"))) as ros:
+        source = str(get(cfg, "camera.pose.source"))
+        pose = JointStatePose(ros.node, cfg) if source == "forward_kinematics" else None
+        camera = Ros2Camera(ros.node, cfg, pose_source=pose)
+        pipeline = build_pipeline(clock=Ros2Clock(ros.node), mode="concurrent",
+                                  overrides=args.overrides)
+        with pipeline:
+            pipeline.feed_from(camera)
+            node = PerceptionNode(ros, cfg, pipeline, str(get(cfg, "base_frame")))
+            print(f"h2r ros perceive: publishing on {get(cfg, 'perception.grasp_topic')} and "
+                  f"{get(cfg, 'perception.result_topic')}; Ctrl-C stops", file=sys.stderr, flush=True)
+            try:
+                threading.Event().wait(args.duration)
+            except KeyboardInterrupt:
+                pass
+            print(f"h2r ros perceive: published {node.published} snapshots; "
+                  f"camera dropped {camera.dropped}; workers {pipeline.stats()}", file=sys.stderr)
+    return 0
+
+
 def main(args: argparse.Namespace) -> int:
     cfg = load_ros2_config(args.ros_overrides)
-    return {"topics": _topics, "sim": _sim, "run": _run}[args.ros_command](args, cfg)
+    return {"topics": _topics, "sim": _sim, "run": _run,
+            "perceive": _perceive}[args.ros_command](args, cfg)

@@ -235,3 +235,31 @@ class Ros2Robot:
             return None if q is None else np.asarray(self._camera_fk(q), dtype=float)
 
         return pose_at
+
+
+class JointStatePose:
+    """T_base_camera at a stamp from the joint states alone (no commands): for nodes that only
+    need the camera pose, like a perception node on another machine."""
+
+    def __init__(self, node: Node, cfg: dict, camera_fk: Optional[FK] = None):
+        rob, pose = get(cfg, "robot"), get(cfg, "camera.pose")
+        self.arm_joints = list(get(rob, "arm_joints"))
+        if camera_fk is None:
+            kin = default_kinematics()
+            camera_fk = lambda q: kin.fk(q, "camera")  # noqa: E731
+        self._camera_fk = camera_fk
+        self._history = StampedHistory(int(get(pose, "history")))
+        self._tolerance = float(get(pose, "tolerance_s"))
+        topics = get(rob, "topics.joint_states")
+        js_qos = qos(get(rob, "qos.joint_states"))
+        for topic in [topics] if isinstance(topics, str) else topics:
+            node.create_subscription(JointState, str(topic), self._on_joint_state, js_qos)
+
+    def _on_joint_state(self, msg: JointState) -> None:
+        q = convert.joint_values(msg, self.arm_joints, "position")
+        if q is not None:
+            self._history.add(convert.from_time(msg.header.stamp), q)
+
+    def __call__(self, stamp: float) -> Optional[np.ndarray]:
+        q = self._history.interpolate(stamp, self._tolerance)
+        return None if q is None else np.asarray(self._camera_fk(q), dtype=float)

@@ -54,7 +54,7 @@ class SimBridge:
         self._depth_encoding = str(get(sim, "depth_encoding"))
         self._color_encoding = str(get(sim, "color_encoding"))
         self._depth_scale = float(get(cam, "depth_16uc1_scale"))
-        self._base_frame = str(get(sim, "base_frame"))
+        self._base_frame = str(get(cfg, "base_frame"))
         self._camera_frame = str(get(cam, "frame_id"))
         self.arm_joints = list(get(rob, "arm_joints"))
         self.finger_joints = list(get(rob, "finger_joints"))

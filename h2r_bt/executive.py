@@ -99,12 +99,12 @@ class Executive:
     # -- containment -------------------------------------------------------------------------
     def _record(self, b, phase: str, exc: BaseException) -> None:
         path = node_path(b)
-        err = NodeException(self.count, self.ctx.clock.now(), path, phase,
+        err = NodeException(self.count + 1, self.ctx.clock.now(), path, phase,
                             f"{type(exc).__name__}: {exc}", traceback.format_exc())
         self.errors.append(err)
         self._new_errors.append(err)
         b.feedback_message = f"raised in {phase}: {err.error}"
-        log.error("node %s raised in %s (tick %d): %s", path, phase, self.count, err.error)
+        log.error("node %s raised in %s (tick %d): %s", path, phase, err.tick, err.error)
 
     def _contain(self, b: py_trees.behaviour.Behaviour) -> None:
         """Wrap a node's user methods (leaves only: composites and decorators are ours)."""

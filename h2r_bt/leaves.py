@@ -45,6 +45,7 @@ class WaitFor(H2RBehaviour):
     def update(self):
         elapsed = self.ctx.clock.now() - self.started
         if elapsed >= self.p.duration_s:
+            self.feedback_message = ""
             return Status.SUCCESS
         self.feedback_message = f"{elapsed:.2f}/{self.p.duration_s:.2f} s"
         return Status.RUNNING

@@ -29,6 +29,7 @@ For running a tree use :func:`h2r_bt.executive.load_executive`.
 from __future__ import annotations
 
 import difflib
+import os
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -43,6 +44,13 @@ TOP_KEYS = ("description", "params", "blackboard", "inputs", "root")
 NODE_KEYS = ("type", "name", "params", "remap", "children", "child", "condition", "doc")
 INCLUDE_KEYS = ("include", "name", "params", "remap", "doc")
 _ARG_REF = re.compile(r"^\$([A-Za-z_][A-Za-z0-9_]*)$")
+
+
+class _Unresolved:
+    """A ``$name`` that named no tree parameter (already reported)."""
+
+
+UNRESOLVED = _Unresolved()
 
 
 @dataclass
@@ -63,6 +71,7 @@ class NodeDesc:
     children: list = field(default_factory=list)
     children_location: Optional[Location] = None
     declared_children: int = 0  # children written in the file (some may have failed to parse)
+    unresolved: set = field(default_factory=set)  # params whose $reference failed (reported)
     condition: Optional["NodeDesc"] = None
     doc: str = ""
     included_from: Optional[str] = None  # file of the include, for display
@@ -167,7 +176,10 @@ class _Parser:
                         self.error(bb.key_location(key), f"invalid blackboard key {key!r}")
                         continue
                     k = registry.normalise_key(key)
-                    desc.blackboard.setdefault(k, self._subst(value, args, bb.child_location(key)))
+                    value = self._subst(value, args, bb.child_location(key))
+                    if value is UNRESOLVED:
+                        continue
+                    desc.blackboard.setdefault(k, value)
                     desc.blackboard_locations.setdefault(k, bb.key_location(key))
 
         inputs = data.get("inputs")
@@ -204,7 +216,8 @@ class _Parser:
         for key, (value, loc, key_loc) in overrides.items():
             if key not in args:
                 known = ", ".join(sorted(args)) or "none"
-                self.error(key_loc, _unknown(f"tree parameter (this subtree's params: {known})", key, args))
+                where = Path(data.location.file).name
+                self.error(key_loc, _unknown(f"parameter of {where}", key, args) + f" (its params: {known})")
                 continue
             args[key] = _Arg(value, loc)
         return args
@@ -218,7 +231,7 @@ class _Parser:
                 if arg is None:
                     known = ", ".join(sorted(args)) or "none"
                     self.error(location, f"unknown tree parameter '${m.group(1)}' (known: {known})")
-                    return None
+                    return UNRESOLVED
                 return arg.value
         return value
 
@@ -346,10 +359,14 @@ class _Parser:
         if not isinstance(params, MarkedDict):
             self.error(raw.child_location("params"), "'params' must be a mapping of parameter names to values")
             return
-        for key, value in params.items():
+        for key, raw_value in params.items():
             vloc = params.child_location(key)
-            node.params[key] = self._subst(value, args, vloc)
-            node.param_locations[key] = self._subst_loc(value, args, vloc)
+            value = self._subst(raw_value, args, vloc)
+            if value is UNRESOLVED:
+                node.unresolved.add(key)
+                continue
+            node.params[key] = value
+            node.param_locations[key] = self._subst_loc(raw_value, args, vloc)
             node.param_key_locations[key] = params.key_location(key)
 
     def _parse_remap(self, raw: MarkedDict, node: NodeDesc) -> None:
@@ -392,9 +409,11 @@ class _Parser:
             else:
                 for key, value in params.items():
                     vloc = params.child_location(key)
-                    overrides[key] = (self._subst(value, args, vloc), self._subst_loc(value, args, vloc),
-                                      params.key_location(key))
-        sub_path = Path(_display_path(sub))
+                    value2 = self._subst(value, args, vloc)
+                    if value2 is UNRESOLVED:
+                        continue
+                    overrides[key] = (value2, self._subst_loc(value, args, vloc), params.key_location(key))
+        sub_path = Path(os.path.normpath(path.parent / target))
         root, _ = self.parse_file(sub_path, overrides, stack + (sub,), tree=tree)
         if root is None:
             return None
@@ -409,16 +428,23 @@ class _Parser:
         if "remap" in raw:
             holder = NodeDesc("leaf", "include", root.name, raw.location, tloc, None)
             self._parse_remap(raw, holder)
+            used: set = set()
             for _, node in root.walk():
-                if node.category == "leaf":
-                    # include remaps apply after the leaf's own remaps
-                    for declared in list(node.remap):
-                        if node.remap[declared] in holder.remap:
-                            node.remap[declared] = holder.remap[node.remap[declared]]
-                    for k, v in holder.remap.items():
-                        if k not in node.remap and k not in node.remap.values():
-                            node.remap[k] = v
-                            node.remap_locations[k] = holder.remap_locations[k]
+                if node.category != "leaf":
+                    continue
+                spec = node.spec
+                params = {**{p.name: p.default for p in spec.params if not p.required}, **node.params}
+                declared = set(spec.resolve_keys(params, "reads")) | set(spec.resolve_keys(params, "writes"))
+                for d in declared:
+                    actual = node.remap.get(d, d)  # the leaf's own remap applies first
+                    if actual in holder.remap:
+                        node.remap[d] = holder.remap[actual]
+                        node.remap_locations.setdefault(d, holder.remap_locations[actual])
+                        used.add(actual)
+            for key in holder.remap:
+                if key not in used:
+                    self.error(holder.remap_locations[key],
+                               f"include {target}: no leaf in it reads or writes '{key}'")
         return root
 
 
@@ -437,14 +463,6 @@ def uniquify_names(node: Optional[NodeDesc]) -> None:
                 c.name = f"{base}#{i}"
             seen.add(c.name)
         uniquify_names(c)
-
-
-def _display_path(p: Path) -> str:
-    """Paths in messages: relative to the working directory when below it."""
-    try:
-        return str(p.relative_to(Path.cwd()))
-    except ValueError:
-        return str(p)
 
 
 def _short(p: Path) -> str:

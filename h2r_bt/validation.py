@@ -60,7 +60,7 @@ def _check_params(node: NodeDesc, errors: list) -> None:
                 f"{_label(node)}: parameter '{key}': {problem}",
             ))
     for p in spec.params:
-        if p.required and p.name not in node.params:
+        if p.required and p.name not in node.params and p.name not in node.unresolved:
             errors.append(LocatedError(
                 node.location, f"{_label(node)}: missing required parameter '{p.name}' ({p.type_name}: {p.doc})"
             ))

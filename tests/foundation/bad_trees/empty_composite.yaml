@@ -1,0 +1,5 @@
+# expect: 5:3: parallel 'Watch' needs at least one child, has 0
+root:
+  type: parallel
+  name: Watch
+  children: []

@@ -50,7 +50,7 @@ class NodeException:
     tick: int
     time: float
     path: str
-    phase: str  # initialise | update | terminate | shutdown
+    phase: str  # initialise | update | terminate | shutdown (leaves); tick | stop (elsewhere)
     error: str  # "TypeName: message"
     traceback: str
 
@@ -184,7 +184,16 @@ class Executive:
         if not self._is_setup:
             self.setup()
         self._new_errors = []
-        self.tree.tick()
+        try:
+            self.tree.tick()
+        except Exception as exc:  # noqa: BLE001 - a composite/decorator/visitor bug: last resort
+            self._record(self.root, "tick", exc)
+            self.tree.count += 1
+            try:
+                self.root.stop(Status.INVALID)
+            except Exception as exc2:  # noqa: BLE001
+                self._record(self.root, "stop", exc2)
+            self.root.status = Status.FAILURE
         self.count = self.tree.count
         self.last_tick_time = self.ctx.clock.now()
         for obs in self.observers:

@@ -167,3 +167,21 @@ def test_setup_writes_initial_blackboard_and_passes_kwargs(tree_file):
         exe.shutdown()
     finally:
         registry.unregister("TSetupProbe")
+
+
+def test_an_exception_outside_leaves_fails_the_tick_but_not_the_tree():
+    from h2r_bt.clock import ManualClock
+    from h2r_bt.executive import Executive
+    from h2r_bt.registry import Context
+
+    class BrokenDecorator(py_trees.decorators.Decorator):
+        def update(self):
+            raise RuntimeError("decorator bug")
+
+    exe = Executive(BrokenDecorator("Broken", py_trees.behaviours.Running("Leaf")),
+                    Context(clock=ManualClock()))
+    assert exe.tick() == F
+    assert exe.count == 1
+    assert [(e.path, e.phase) for e in exe.errors] == [("/Broken", "tick")]
+    assert exe.root.decorated.status == I  # the running child was stopped
+    assert exe.tick() == F and exe.count == 2

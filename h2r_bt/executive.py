@@ -184,6 +184,7 @@ class Executive:
         if not self._is_setup:
             self.setup()
         self._new_errors = []
+        self.last_tick_time = self.ctx.clock.now()  # the time this tick decides at
         try:
             self.tree.tick()
         except Exception as exc:  # noqa: BLE001 - a composite/decorator/visitor bug: last resort
@@ -195,7 +196,6 @@ class Executive:
                 self._record(self.root, "stop", exc2)
             self.root.status = Status.FAILURE
         self.count = self.tree.count
-        self.last_tick_time = self.ctx.clock.now()
         for obs in self.observers:
             obs.on_tick(self)
         return self.root.status

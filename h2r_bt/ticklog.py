@@ -15,7 +15,9 @@ then one line per tick::
 
 ``visited`` holds the statuses of the nodes ticked in that tick; ``blackboard`` the keys whose
 value changed (a new object, or a different plain value) since the previous tick, with
-JSON-safe values (small arrays as lists, large ones as shape/dtype, other objects as repr).
+JSON-safe values (small arrays as lists, large ones as shape/dtype, dataclasses as dicts, other
+objects as repr; a value over 4000 JSON characters as its type and size). ``time`` is the
+clock's time at the start of the tick.
 """
 
 from __future__ import annotations
@@ -33,6 +35,7 @@ from h2r_bt.errors import H2RError
 _SCALARS = (bool, int, float, str, type(None))
 _MAX_ITEMS = 32
 _MAX_REPR = 200
+_MAX_VALUE_CHARS = 4000  # a logged value larger than this as JSON is summarised
 
 
 def json_safe(value: Any, depth: int = 0) -> Any:
@@ -69,6 +72,16 @@ def json_safe(value: Any, depth: int = 0) -> Any:
             out[f.name] = json_safe(getattr(value, f.name), depth + 1)
         return out
     return _short_repr(value)
+
+
+def logged_value(value: Any) -> Any:
+    """:func:`json_safe`, summarised as ``{"_type", "_json_chars"}`` when it is large."""
+    safe = json_safe(value)
+    if isinstance(safe, (list, dict)):
+        size = len(json.dumps(safe, default=str))
+        if size > _MAX_VALUE_CHARS:
+            return {"_type": type(value).__name__, "_json_chars": size}
+    return safe
 
 
 def _short_repr(value: Any) -> str:
@@ -138,7 +151,7 @@ class TickLog:
             "kind": "header", "version": 1,
             "file": exe.desc.file if exe.desc is not None else None,
             "time": exe.ctx.clock.now(), "tree": tree,
-            "blackboard": {k: json_safe(v) for k, v in sorted(self._previous.items())},
+            "blackboard": {k: logged_value(v) for k, v in sorted(self._previous.items())},
         })
 
     def on_tick(self, exe) -> None:
@@ -153,7 +166,7 @@ class TickLog:
             if b.feedback_message:
                 feedback[path] = str(b.feedback_message)
         now = self._storage()
-        changed = {k: json_safe(v) for k, v in sorted(now.items())
+        changed = {k: logged_value(v) for k, v in sorted(now.items())
                    if k not in self._previous or not _same(self._previous[k], v)}
         unset = sorted(k for k in self._previous if k not in now)
         self._previous = dict(now)

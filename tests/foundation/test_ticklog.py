@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from h2r_bt import cli
-from h2r_bt.ticklog import Replay, json_safe
+from h2r_bt.ticklog import Replay, json_safe, logged_value
 
 TREE = """
 blackboard: {count: 0}
@@ -100,6 +100,10 @@ def test_json_safe_values():
     assert json_safe(float("nan")) == "nan"
     assert json_safe({"a": (1, np.float64(2.5))}) == {"a": [1, 2.5]}
     assert json_safe(object()).startswith("<object object")
+    assert json_safe(list(range(40)))[-1] == "... 8 more"
+    big = {str(i): "x" * 150 for i in range(30)}
+    assert logged_value(big) == {"_type": "dict", "_json_chars": len(json.dumps(big))}
+    assert logged_value([1, 2]) == [1, 2]
 
 
 @pytest.mark.parametrize("fmt", ["unicode", "ascii"])

@@ -190,7 +190,7 @@ class _Parser:
                 for i, key in enumerate(inputs):
                     if not isinstance(key, str) or not registry.valid_key(key):
                         self.error(inputs.child_location(i), f"invalid blackboard key {key!r}")
-                    else:
+                    elif tree is None:  # an included file's inputs are for its includer to write
                         desc.inputs.setdefault(registry.normalise_key(key), inputs.child_location(i))
 
         if "root" not in data:

@@ -104,7 +104,7 @@ def test_include_with_params_and_remap(tree_file):
           child: {type: TReader}
     """, "sub.yaml")
     p = tree_file("""
-        blackboard: {cam/value: 5}
+        blackboard: {cam/value: 5, test/input: 1}
         root:
           type: sequence
           name: Main

@@ -412,3 +412,28 @@ def test_override_with_wrong_type_is_reported(tree_file):
                                "'duration_s': expected float, got str 'never'")
     with pytest.raises(H2RError, match="'Main' has no child 'Wiat' \\(children: Wait\\)"):
         loader.load(p, ["Main.Wiat.duration_s=1"])
+
+
+def test_an_included_files_inputs_must_be_written_by_the_includer(tree_file):
+    tree_file("""
+        inputs: [test/input]
+        root: {type: TReader, name: Reads}
+    """, "sub.yaml")
+    forgot = tree_file("""
+        root:
+          type: sequence
+          children: [{include: sub.yaml}]
+    """, "forgot.yaml")
+    errs = errors_of(forgot)
+    assert len(errs) == 1 and "reads blackboard key 'test/input' but nothing writes it" in errs[0][2]
+    with pytest.raises(LocatedError) as info:
+        loader.load(forgot)
+    assert info.value.location.file.endswith("sub.yaml")
+    assert (info.value.location.line, info.value.location.col) == (2, 14)
+    wrote = tree_file("""
+        blackboard: {test/input: 1}
+        root:
+          type: sequence
+          children: [{include: sub.yaml}]
+    """, "wrote.yaml")
+    assert errors_of(wrote) == []

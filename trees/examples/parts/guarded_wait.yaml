@@ -2,7 +2,7 @@
 description: Wait wait_s seconds unless the flag goes false first.
 params:
   wait_s: 2.0
-inputs: [guard/ok]         # written by whoever includes this (or the runner)
+inputs: [guard/ok]         # to be written by whoever includes this (or the runner)
 root:
   type: eternal_guard
   name: WhileOk

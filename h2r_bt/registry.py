@@ -75,9 +75,14 @@ A class that does not subclass :class:`H2RBehaviour` is constructed as ``cls(nam
 remap={declared: actual}, **params)`` when its ``__init__`` takes ``remap``, else as
 ``cls(name=name, **params)`` (no remapping then). It gets its context through py_trees'
 ``setup(**kwargs)``: whatever the runner passes to :meth:`h2r_bt.executive.Executive.setup`
-(e.g. ``exe.setup(context=my_context)``) reaches every node's ``setup``. Such a class may
+(e.g. ``exe.setup(context=my_context)``) reaches every node's ``setup``.
+
+Declarations as class attributes
+--------------------------------
+Instead of the decorator's arguments any registered class (an :class:`H2RBehaviour` or not) may
 declare ``PARAMS = {name: (type, default, doc)}`` (default None: required), ``READS`` and
-``WRITES`` as class attributes and register with just ``@register_behaviour("Name")``.
+``WRITES`` and register with just ``@register_behaviour("Name")``; the doc is then the first
+paragraph of the class docstring.
 
 Discovery
 ---------

@@ -474,12 +474,14 @@ def _unknown(what: str, key: Any, known: Iterable[str]) -> str:
     return f"unknown {what} '{key}'" + (f" (did you mean '{close[0]}'?)" if close else "")
 
 
-def parse(path: str | Path) -> TreeDesc:
-    """Read a tree file with its includes. Errors are collected in ``TreeDesc.errors``."""
+def parse(path: str | Path, args: Optional[dict] = None) -> TreeDesc:
+    """Read a tree file with its includes, tree arguments set from ``args`` (name -> value).
+    Errors are collected in ``TreeDesc.errors``, not raised."""
     p = Path(path)
     parser = _Parser()
-    stack = (p.resolve(),)
-    _, desc = parser.parse_file(p, None, stack)
+    loc = Location("<--set>")
+    overrides = {k: (v, loc, loc) for k, v in (args or {}).items()} or None
+    _, desc = parser.parse_file(p, overrides, (p.resolve(),))
     if desc is None:
         desc = TreeDesc(file=str(p), root=None)
     desc.errors = parser.errors
@@ -536,23 +538,14 @@ def split_overrides(tree_file: str | Path, overrides: Iterable[str]) -> tuple[di
 
 
 def load(path: str | Path, overrides: Iterable[str] = ()) -> TreeDesc:
-    """Parse, apply overrides and validate; raise all errors at once (``LocatedErrors``)."""
+    """Parse, apply ``--set`` overrides and validate; raise all errors at once
+    (:class:`~h2r_bt.errors.LocatedErrors`, or one :class:`~h2r_bt.errors.LocatedError`)."""
     from h2r_bt import validation
 
-    overrides = list(overrides)
     arg_sets, node_sets = split_overrides(path, overrides)
-    p = Path(path)
-    parser = _Parser()
-    loc = Location("<--set>")
-    _, desc = parser.parse_file(p, {k: (v, loc, loc) for k, v in arg_sets.items()} or None, (p.resolve(),))
-    if desc is None:
-        desc = TreeDesc(file=str(p), root=None)
-    desc.errors = parser.errors
-    uniquify_names(desc.root)
+    desc = parse(path, arg_sets)
     if desc.root is not None and not desc.errors:
         apply_overrides(desc, node_sets)
-    elif node_sets and desc.root is None and not desc.errors:
-        raise H2RError(f"{path}: no tree to apply --set to")
     desc.errors.extend(validation.validate(desc))
     raise_if_any(desc.errors)
     return desc

@@ -23,6 +23,8 @@ from h2r_bt.loader import NodeDesc, TreeDesc
 
 
 def validate(tree: TreeDesc) -> list[LocatedError]:
+    """All problems found in ``tree``. The blackboard check is skipped when parsing already
+    failed (a node that could not be parsed might be the missing writer)."""
     errors: list[LocatedError] = []
     if tree.root is None:
         return errors
@@ -31,7 +33,8 @@ def validate(tree: TreeDesc) -> list[LocatedError]:
         _check_children(node, errors)
         if node.category == "leaf":
             _check_remap(node, errors)
-    _check_keys(tree, errors)
+    if not tree.errors:
+        _check_keys(tree, errors)
     return errors
 
 

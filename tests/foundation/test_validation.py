@@ -437,3 +437,16 @@ def test_an_included_files_inputs_must_be_written_by_the_includer(tree_file):
           children: [{include: sub.yaml}]
     """, "wrote.yaml")
     assert errors_of(wrote) == []
+
+
+def test_no_spurious_key_errors_when_a_writer_failed_to_parse(tree_file):
+    p = tree_file("""
+        root:
+          type: sequence
+          children:
+            - type: SetBlackboard
+              params: {key: test/input, value: 1}
+              bogus: 1
+            - type: TReader
+    """)
+    assert only_error(p) == (6, 7, "unknown node key 'bogus'")

@@ -31,6 +31,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                      help="stop after this many seconds of sim time (default: until Ctrl-C)")
     sim.add_argument("--fast", action="store_true",
                      help="as fast as it can (sim.real_time_factor=0)")
+    sim.add_argument("--resolution", choices=["full", "low"], default=None,
+                     help="camera resolution (default: the scenario's)")
+    sim.add_argument("--set", dest="overrides", action="append", default=[], metavar="K=V",
+                     help="scenario override, e.g. object=mustard")
     _ros_overrides(sim)
 
     run = sub.add_parser("run", help="run a tree against Ros2Robot/Ros2Camera/Ros2Clock")

@@ -57,8 +57,9 @@ def _sim(args: argparse.Namespace, cfg: dict) -> int:
         from sim.world import HandoverWorld
     except ImportError as exc:
         raise H2RError(f"h2r ros sim needs the simulation (sim.world): {exc}") from None
-    world = HandoverWorld(args.scenario, seed=args.seed)
-    with RosNode(str(get(cfg, "nodes.sim"))) as ros:
+    world = HandoverWorld(args.scenario, seed=args.seed, resolution=args.resolution,
+                          overrides=args.overrides)
+    with world, RosNode(str(get(cfg, "nodes.sim"))) as ros:
         bridge = SimBridge(world, ros, cfg)
         rtf = bridge.real_time_factor
         print(f"h2r ros sim: scenario {args.scenario} seed {args.seed} on "

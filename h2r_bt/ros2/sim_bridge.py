@@ -13,7 +13,8 @@ and remote perception nodes can be tried without a robot:
   arm moving;
 - serves the recovery Trigger (``world.robot.recover()``).
 
-The world is touched only from the thread that calls :meth:`step`/:meth:`run`: command
+The world is touched only from the thread that calls :meth:`step`/:meth:`run`, which must be
+the thread that built it (the MuJoCo EGL renderer's context belongs to that thread): command
 callbacks store the newest command under a lock, the recovery service hands its call over to
 that thread and waits for it.
 """

@@ -281,7 +281,8 @@ class _Parser:
             name_loc = raw.child_location("name")
             n = raw["name"]
             if not isinstance(n, str) or not n.strip():
-                self.error(name_loc, f"node name must be a non-empty string, got {n!r}")
+                hint = " (YAML reads yes/no/on/off as booleans: quote the name)" if isinstance(n, bool) else ""
+                self.error(name_loc, f"node name must be a non-empty string, got {n!r}{hint}")
             elif "/" in n or "." in n:
                 self.error(name_loc, f"node name '{n}' must not contain '/' or '.' (they separate paths)")
             else:

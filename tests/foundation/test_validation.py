@@ -450,3 +450,11 @@ def test_no_spurious_key_errors_when_a_writer_failed_to_parse(tree_file):
             - type: TReader
     """)
     assert only_error(p) == (6, 7, "unknown node key 'bogus'")
+
+
+def test_boolean_looking_name_gets_a_hint(tree_file):
+    p = tree_file("""
+        root: {type: Success, name: No}
+    """)
+    assert only_error(p) == (1, 29, "node name must be a non-empty string, got False (YAML reads "
+                                    "yes/no/on/off as booleans: quote the name)")

@@ -8,7 +8,7 @@ from h2r_bt import loader
 from h2r_bt.errors import H2RError, LocatedError, LocatedErrors
 
 NAME = "validate"
-HELP = "check tree files; print FILE:LINE:COL errors (exit 2) or nothing (exit 0)"
+HELP = "check tree files: exit 0 when all are valid, else FILE:LINE:COL errors on stderr and exit 2"
 
 
 def add_arguments(parser) -> None:

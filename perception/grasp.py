@@ -98,7 +98,8 @@ class GraspSelector:
                 raise RuntimeError(f"no {name} result for frame {inp.frame.seq}: {res.error}")
         frame = inp.frame
         human = frozen(inp.body.value.mask | inp.hand.value.mask)
-        target, reason = self.target(frame, inp.detection.value.candidates, human)
+        target, reason = self.target(frame, inp.detection.value.candidates, human,
+                                     inp.hand.value.mask)
         if target is None:
             return GraspResult(None, None, human, None, None, None, None, None, reason)
         r0, c0 = self.crop_window(target.bbox, frame.depth.shape)

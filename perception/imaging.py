@@ -53,16 +53,23 @@ def upsample_mask(mask: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
 
 
 def dilate(mask: np.ndarray, radius_px: int) -> np.ndarray:
-    """Grow a bool mask by a disc of ``radius_px`` pixels (0: unchanged)."""
+    """Grow a bool mask by a disc of ``radius_px`` pixels (0: unchanged). Large radii use a
+    distance transform (linear time) instead of a huge structuring element."""
     if radius_px <= 0:
         return mask
+    if radius_px > 6:
+        if not mask.any():
+            return mask
+        dist = cv2.distanceTransform(np.ascontiguousarray(~mask).view(np.uint8), cv2.DIST_L2,
+                                     cv2.DIST_MASK_PRECISE)
+        return dist <= radius_px
     k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius_px + 1, 2 * radius_px + 1))
     return cv2.dilate(mask.view(np.uint8), k).astype(bool)
 
 
 def metres_to_px(metres: float, depth: float, fx: float) -> int:
-    """How many pixels ``metres`` spans at ``depth`` (rounded up)."""
-    return int(np.ceil(metres * fx / max(depth, 1e-6)))
+    """How many pixels ``metres`` spans at ``depth`` (rounded up; depth floored at 5 cm)."""
+    return int(np.ceil(metres * fx / max(depth, 0.05)))
 
 
 def deproject(rows: np.ndarray, cols: np.ndarray, z: np.ndarray, K: np.ndarray) -> np.ndarray:

@@ -13,8 +13,8 @@
 - :class:`OnnxSegmenter`: a user-trained network (RefineNet/PSPNet-like) exported to ONNX.
 
 Both built-in methods work on every ``step``-th pixel for speed; masks are upsampled and grown
-by ``margin_m`` (in metres at the mask's depth), which errs on the side of "human". The desk
-(base-frame z below ``desk_z + desk_margin``) is never human.
+by ``margin_m`` (in metres at the mask's depth), which errs on the side of "human". The desk top
+(:class:`Desk`, from the base-frame geometry of the frame) is never human.
 """
 
 from __future__ import annotations
@@ -35,15 +35,34 @@ def _sub(frame: Frame, step: int) -> tuple[np.ndarray, np.ndarray]:
     return rgb, depth
 
 
-def base_height(depth: np.ndarray, K: np.ndarray, T_base_camera: np.ndarray,
-                step: int = 1) -> np.ndarray:
-    """Base-frame z of every pixel of a (possibly subsampled) depth image."""
+def base_points(depth: np.ndarray, K: np.ndarray, T_base_camera: np.ndarray,
+                step: int = 1) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Base-frame x, y, z of every pixel of a (possibly subsampled) depth image."""
     h, w = depth.shape
     fx, fy, cx, cy = K[0, 0], K[1, 1], K[0, 2], K[1, 2]
-    cols = (np.arange(w, dtype=np.float32) * step - cx) / fx
-    rows = (np.arange(h, dtype=np.float32) * step - cy) / fy
-    r = np.asarray(T_base_camera, np.float32)[2]
-    return depth * (r[0] * cols[None, :] + r[1] * rows[:, None] + r[2]) + r[3]
+    u = ((np.arange(w, dtype=np.float32) * step - cx) / fx)[None, :]
+    v = ((np.arange(h, dtype=np.float32) * step - cy) / fy)[:, None]
+    T = np.asarray(T_base_camera, np.float32)
+    return tuple(depth * (T[i, 0] * u + T[i, 1] * v + T[i, 2]) + T[i, 3] for i in range(3))
+
+
+class Desk:
+    """The robot's desk top in the base frame (``segmentation.desk``): a rectangle at height
+    ``z``; points within ``margin`` of it are desk, never a person (legs seen beyond its edge at
+    the same height still are)."""
+
+    def __init__(self, cfg: dict):
+        self.z = float(cfg["z"])
+        self.x = tuple(float(v) for v in cfg["x"])
+        self.y = tuple(float(v) for v in cfg["y"])
+        self.margin = float(cfg["margin"])
+
+    def mask(self, depth: np.ndarray, K: np.ndarray, T_base_camera: np.ndarray,
+             step: int) -> np.ndarray:
+        x, y, z = base_points(depth, K, T_base_camera, step)
+        m = self.margin
+        return ((np.abs(z - self.z) <= m) & (x >= self.x[0] - m) & (x <= self.x[1] + m)
+                & (y >= self.y[0] - m) & (y <= self.y[1] + m))
 
 
 def _finish(mask: np.ndarray, depth_sub: np.ndarray, frame: Frame, step: int,
@@ -61,8 +80,9 @@ def _finish(mask: np.ndarray, depth_sub: np.ndarray, frame: Frame, step: int,
 class SkinHandSegmenter:
     """Hands and fingers by skin chroma fused with depth (see module docstring)."""
 
-    def __init__(self, cfg: dict, step: int, desk_z: float, desk_margin: float):
+    def __init__(self, cfg: dict, step: int, desk: Desk):
         self.step = int(step)
+        self.desk = desk
         self.cr, self.cb = float(cfg["cr_mean"]), float(cfg["cb_mean"])
         self.scr, self.scb = float(cfg["cr_sigma"]), float(cfg["cb_sigma"])
         self.rho = float(cfg["cr_cb_corr"])
@@ -73,7 +93,6 @@ class SkinHandSegmenter:
         self.grow = float(cfg["depth_grow_m"])
         self.min_area = int(cfg["min_area_px"])
         self.margin = float(cfg["margin_m"])
-        self.desk_top = float(desk_z) + float(desk_margin)
 
     def skin_distance2(self, rgb: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Squared Mahalanobis distance of each pixel's chroma to skin, and its luma."""
@@ -88,7 +107,7 @@ class SkinHandSegmenter:
         rgb, depth = _sub(frame, s)
         m2, luma = self.skin_distance2(rgb)
         usable = (depth > 0) & (depth < self.max_depth) & (luma >= self.min_luma)
-        usable &= base_height(depth, frame.K, frame.T_base_camera, s) > self.desk_top
+        usable &= ~self.desk.mask(depth, frame.K, frame.T_base_camera, s)
         weak = usable & (m2 <= self.weak2)
         n, labels, stats, _ = cv2.connectedComponentsWithStats(weak.view(np.uint8), connectivity=8)
         keep = np.zeros(n, bool)
@@ -109,15 +128,15 @@ class SkinHandSegmenter:
 class LayerBodySegmenter:
     """The person: the depth layer behind the object plus same-coloured connected pixels."""
 
-    def __init__(self, cfg: dict, step: int):
+    def __init__(self, cfg: dict, step: int, desk: Desk):
         self.step = int(step)
+        self.desk = desk
         self.seed_min = float(cfg["seed_min_depth"])
         self.seed_max = float(cfg["seed_max_depth"])
         self.seed_area = float(cfg["seed_min_area_m2"])
         self.bins = int(cfg["chroma_bins"])
         self.min_share = float(cfg["min_colour_share"])
         self.min_depth = float(cfg["min_depth"])
-        self.desk_top = float(cfg["desk_z"]) + float(cfg["desk_margin"])
         self.close = int(cfg["close_px"])
         self.margin = float(cfg["margin_m"])
 
@@ -126,7 +145,7 @@ class LayerBodySegmenter:
         rgb, depth = _sub(frame, s)
         fx = float(frame.K[0, 0]) / s
         valid = (depth > self.min_depth) & (depth < self.seed_max)
-        valid &= base_height(depth, frame.K, frame.T_base_camera, s) > self.desk_top
+        valid &= ~self.desk.mask(depth, frame.K, frame.T_base_camera, s)
         layer = valid & (depth >= self.seed_min)
         # Seed layer = large connected parts of the far layer (a person, not a speck).
         n, labels, stats, _ = cv2.connectedComponentsWithStats(layer.view(np.uint8), connectivity=8)
@@ -157,7 +176,7 @@ class LayerBodySegmenter:
         if self.close > 0:
             k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * self.close + 1,) * 2)
             mask = cv2.morphologyEx(mask.view(np.uint8), cv2.MORPH_CLOSE, k).astype(bool)
-        near = mask & (depth < self.seed_min)
+        near = mask & (depth > self.min_depth) & (depth < self.seed_min)
         full = upsample_mask(mask, frame.depth.shape)
         if self.margin > 0 and near.any():
             ref = float(np.median(depth[near]))
@@ -195,15 +214,16 @@ class OnnxSegmenter:
 def make_segmenters(cfg: dict, threads: int = 1):
     """(body, hand) callables from the ``segmentation`` section."""
     step = int(cfg["step"])
+    desk = Desk(cfg["desk"])
     body_cfg, hand_cfg = cfg["body"], cfg["hand"]
     if body_cfg["backend"] == "layer":
-        body = LayerBodySegmenter(body_cfg, step)
+        body = LayerBodySegmenter(body_cfg, step, desk)
     elif body_cfg["backend"] == "onnx":
         body = OnnxSegmenter(body_cfg["onnx"], "segmentation.body.onnx", threads)
     else:
         raise H2RError(f"segmentation.body.backend must be layer or onnx, not {body_cfg['backend']!r}")
     if hand_cfg["backend"] == "skin":
-        hand = SkinHandSegmenter(hand_cfg, step, body_cfg["desk_z"], body_cfg["desk_margin"])
+        hand = SkinHandSegmenter(hand_cfg, step, desk)
     elif hand_cfg["backend"] == "onnx":
         hand = OnnxSegmenter(hand_cfg["onnx"], "segmentation.hand.onnx", threads)
     else:

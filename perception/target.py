@@ -5,7 +5,8 @@ hand mask, plus ``human_guard_px``), measure the mean depth of what is left (zer
 ignored), drop pixels behind the imaginary plane (mean + ``grasp.plane_offset``), keep the
 largest connected part, and accept it when it is inside the workspace (mean depth below
 ``workspace_max_depth``), object-sized and — with ``require_human`` — attached to or within
-``near_human_m`` of a person. The nearest accepted candidate is the target. A person is never a
+``near_human_m`` of a hand in 3-D (the hand mask: a hand holds it; a patch of the person seen
+behind a gap is far behind the hand and is not attached). The nearest accepted candidate is the target. A person is never a
 target: what remains after removing human pixels must itself be an object.
 """
 
@@ -36,9 +37,28 @@ class TargetSelector:
         k = 2 * self.open_px + 1
         self._open = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k)) if self.open_px else None
 
-    def __call__(self, frame: Frame, candidates: Sequence[Candidate],
-                 human: np.ndarray) -> tuple[Optional[Target], str]:
-        """The target, or None and the reason there is none."""
+    def _attached(self, m, depth, human, x0, y0, box, mean, fx) -> bool:
+        """Some human pixel lies within ``near_m`` of the object in 3-D: laterally within the
+        dilation radius and at a depth inside the object's depth range widened by ``near_m``
+        (a gap in the person seen behind a hand is not attached: it is far behind it)."""
+        h, w = depth.shape
+        r = metres_to_px(self.near, mean, fx)
+        bx0, by0 = max(x0 + box[0] - r, 0), max(y0 + box[1] - r, 0)
+        bx1, by1 = min(x0 + box[2] + r, w), min(y0 + box[3] + r, h)
+        grown = np.zeros((by1 - by0, bx1 - bx0), bool)
+        grown[y0 + box[1] - by0:y0 + box[3] - by0, x0 + box[0] - bx0:x0 + box[2] - bx0] = \
+            m[box[1]:box[3], box[0]:box[2]]
+        d_obj = depth[y0 + box[1]:y0 + box[3], x0 + box[0]:x0 + box[2]][m[box[1]:box[3], box[0]:box[2]]]
+        lo, hi = float(d_obj.min()) - self.near, float(d_obj.max()) + self.near
+        ring = dilate(grown, r) & human[by0:by1, bx0:bx1]
+        d = depth[by0:by1, bx0:bx1][ring]
+        return bool(((d >= lo) & (d <= hi)).any())
+
+    def __call__(self, frame: Frame, candidates: Sequence[Candidate], human: np.ndarray,
+                 hand: Optional[np.ndarray] = None) -> tuple[Optional[Target], str]:
+        """The target, or None and the reason there is none. ``human``: union of the masks;
+        ``hand``: the hand mask the object must be attached to (default: ``human``)."""
+        hand = human if hand is None else hand
         if not candidates:
             return None, "no object candidate in the workspace"
         depth = frame.depth
@@ -76,16 +96,9 @@ class TargetSelector:
             if extent > self.max_size:
                 reasons.append("too large for an object")
                 continue
-            if self.require_human:
-                r = metres_to_px(self.near, mean, fx)
-                bx0, by0 = max(x0 + box[0] - r, 0), max(y0 + box[1] - r, 0)
-                bx1, by1 = min(x0 + box[2] + r, w), min(y0 + box[3] + r, h)
-                grown = np.zeros((by1 - by0, bx1 - bx0), bool)
-                grown[y0 + box[1] - by0:y0 + box[3] - by0, x0 + box[0] - bx0:x0 + box[2] - bx0] = \
-                    m[box[1]:box[3], box[0]:box[2]]
-                if not (dilate(grown, r) & human[by0:by1, bx0:bx1]).any():
-                    reasons.append("not near a person's hand")
-                    continue
+            if self.require_human and not self._attached(m, depth, hand, x0, y0, box, mean, fx):
+                reasons.append("not attached to a person's hand")
+                continue
             if best is None or mean < best[0]:
                 best = (mean, (x0, y0, x1, y1), m, cand)
         if best is None:

@@ -31,17 +31,22 @@ detection:
 
 segmentation:
   step: 2                    # work on every 2nd pixel; masks are upsampled then grown by margin_m
+  # The robot's desk top in the base frame (the sim's desk: sim.yaml scene.desk); points on it
+  # are never human. Set yours for a real robot.
+  desk: {z: 0.0, x: [-0.25, 0.85], y: [-0.65, 0.65], margin: 0.02}
   hand:
     backend: skin            # skin (colour model fused with depth) | onnx (user network)
     # Skin model: an ellipse in YCrCb chroma (Cr, Cb), Mahalanobis distance; strong pixels seed,
     # weak pixels join when 8-connected to a seed (hysteresis catches finger edges).
-    cr_mean: 150.0
-    cb_mean: 110.0
-    cr_sigma: 9.0
-    cb_sigma: 9.0
-    cr_cb_corr: -0.5         # Cr/Cb correlation of skin chroma
+    # Calibrated on the simulated person's skin (measured mean/std over shaded skin pixels);
+    # for a real partner, measure yours (perception/README.md, "Calibrating the skin model").
+    cr_mean: 150.5
+    cb_mean: 105.0
+    cr_sigma: 5.5
+    cb_sigma: 5.5
+    cr_cb_corr: -0.6         # Cr/Cb correlation of skin chroma
     strong_sigma: 2.5        # Mahalanobis radius of sure skin
-    weak_sigma: 3.5          # ... of possible skin (kept only when connected to sure skin)
+    weak_sigma: 3.0          # ... of possible skin (kept only when connected to sure skin)
     min_luma: 40             # darker pixels are not judged (no chroma in shadows)
     max_depth: 1.5           # m, skin beyond this is not the handover partner's hand
     depth_grow_m: 0.02       # also take non-skin pixels within this depth of touching skin (finger edges)
@@ -53,11 +58,9 @@ segmentation:
     min_depth: 0.12          # m, nearer readings are ignored (blind zone, the robot's fingers)
     seed_min_depth: 0.62     # m, the person's torso/head: the layer from here ...
     seed_max_depth: 1.5      # m, ... to here is person (regions of at least seed_min_area_m2)
-    seed_min_area_m2: 0.01   # 10 x 10 cm
+    seed_min_area_m2: 0.001  # about 3 x 3 cm (specks of other things are not a person)
     chroma_bins: 32          # Cr/Cb histogram of the layer, bins per axis
     min_colour_share: 0.002  # a nearer pixel is person-coloured when its bin holds this share
-    desk_z: 0.0              # m, desk top in the base frame: points below desk_z + desk_margin
-    desk_margin: 0.02        #    are the desk, never a person
     close_px: 2              # morphological closing of the mask (working resolution)
     margin_m: 0.004          # grow the near part of the mask by this much
     onnx: {model: null, engine: onnxruntime, input_size: [256, 256], threshold: 0.5, class_index: 1}
@@ -68,7 +71,7 @@ target:
   min_area_m2: 0.0002        # object left after removing people covers at least this (~1.4 x 1.4 cm)
   min_size_m: 0.015          # ... and its larger extent is at least this
   max_size_m: 0.35           # ... and at most this (walls, desks and torsos are not handed over)
-  near_human_m: 0.06         # the object must be attached to / this near a person
+  near_human_m: 0.06         # the object must have a human pixel this near in 3-D (held by a hand)
   require_human: true        # no person near it -> no target (the robot waits for a handover)
 
 grasp:

@@ -12,10 +12,11 @@ base-frame TCP twist ``[v; w]`` as well as the joint bounds allow:
    log-manipulability to steer away from singularities such as the Panda's wrist at q6 = pi, see
    :func:`null_space_velocity`) is projected into the task's exact null space (from the
    undamped SVD, so it never leaks into the task).
-3. Saturation in the null space (Flacco et al.'s SNS, simplified): a joint that would exceed
-   its bound is fixed at the bound and the task is re-solved with the remaining joints, so the
-   other joints make up for it and the TCP keeps its twist.
-4. Whatever still does not fit is scaled down uniformly (control.limits), never clipped per joint.
+3. Saturation in the null space (after Flacco et al.'s SNS): the joint that limits the motion
+   is held at its bound and the task is re-solved with the remaining joints, so the others
+   make up for it and the TCP keeps its twist (with 7 joints and a 6-D task, one joint).
+4. Whatever still does not fit is scaled down uniformly (control.limits), never clipped per
+   joint: the twist keeps its direction and only its speed drops.
 """
 
 from __future__ import annotations
@@ -113,26 +114,40 @@ def null_space_velocity(q: np.ndarray, limits: JointLimits, p: DlsParams,
 
 def resolve(J: np.ndarray, twist: np.ndarray, dq_null: np.ndarray, lo: np.ndarray,
             hi: np.ndarray, p: DlsParams) -> tuple[np.ndarray, float, int]:
-    """Joint velocities for ``twist`` inside [lo, hi]: (dq, uniform scale, joints saturated)."""
-    n = J.shape[1]
+    """Joint velocities for ``twist`` inside [lo, hi]: (dq, uniform scale, joints saturated).
+
+    Candidates: the plain DLS solution, then with the most limiting joint held at its bound and
+    the task re-solved by the others, as long as enough joints stay free to realise the whole
+    twist (7 joints, 6-D task: at most one). Each candidate is scaled into the bounds; the one
+    needing the least slow-down wins. So the TCP slows down along its path, it never bends off it.
+    """
+    m, n = J.shape
     w = task_weights(p)
     Jw = J * w[:, None]
     xw = twist * w
     free = np.ones(n, dtype=bool)
     fixed = np.zeros(n)
-    dq = np.zeros(n)
-    for _ in range(n):
+    best: Optional[tuple[np.ndarray, float, int]] = None
+    for k in range(n - m + 1):
         Jf = Jw[:, free]
         pinv, N = _damped_pinv_and_projector(Jf, p.damping, p.singular_threshold)
         dq = fixed.copy()
-        task = pinv @ (xw - Jw @ fixed)
-        null = N @ dq_null[free]
-        dq[free] = task + null
-        over = np.where(free, np.maximum(dq - hi, lo - dq), -np.inf)
-        i = int(np.argmax(over))
-        if over[i] <= 1e-12 or free.sum() <= 1:
+        dq[free] = pinv @ (xw - Jw @ fixed) + N @ dq_null[free]
+        s = uniform_scale(dq, lo, hi)
+        # A held joint can leave the others near a singularity, where damping would bend the
+        # twist: such a candidate only counts if it realises the task as well as the plain one.
+        err = float(np.linalg.norm(Jw @ dq - xw))
+        if k == 0:
+            err0 = err
+        if best is None or (s > best[1] + 1e-12 and err <= err0 + 1e-3 * float(np.linalg.norm(xw))):
+            best = (dq * s, s, k)
+        if s >= 1.0 or k == n - m:
             break
+        # Hold the joint that limits the scale at its bound and let the others make up for it.
+        ratio = np.where(dq > 0, dq / np.maximum(hi, 1e-12), -dq / np.maximum(-lo, 1e-12))
+        ratio[~free] = -np.inf
+        i = int(np.argmax(ratio))
         fixed[i] = np.clip(dq[i], lo[i], hi[i])
         free[i] = False
-    s = uniform_scale(dq, lo, hi)
-    return dq * s, s, int(n - free.sum())
+    assert best is not None
+    return best

@@ -71,6 +71,7 @@ class ServoParams:
     slow_radius: float
     slow_linear_speed: float
     slow_angular_speed: float
+    slow_cap_margin: float
     tol_position: float
     tol_angle: float
     dls: DlsParams
@@ -92,6 +93,7 @@ class ServoParams:
             slow_radius=float(get(cfg, "servo.slow_zone.radius")),
             slow_linear_speed=float(get(cfg, "servo.slow_zone.max_linear_speed")),
             slow_angular_speed=float(get(cfg, "servo.slow_zone.max_angular_speed")),
+            slow_cap_margin=float(get(cfg, "servo.slow_zone.cap_margin")),
             tol_position=float(get(cfg, "servo.tolerance.position")),
             tol_angle=float(get(cfg, "servo.tolerance.angle")),
             dls=DlsParams(
@@ -233,8 +235,9 @@ def servo_step(kin: Kinematics, state: RobotState, target: np.ndarray, params: S
     pe, ae = float(np.linalg.norm(e_pos)), float(np.linalg.norm(e_rot))
     if slow_zone_distance(pe, float(np.linalg.norm(prev_twist[:3])), params, dt)[1]:
         ex = J @ dq
-        f = min(1.0, params.slow_linear_speed / max(float(np.linalg.norm(ex[:3])), 1e-12),
-                params.slow_angular_speed / max(float(np.linalg.norm(ex[3:])), 1e-12))
+        k = 1.0 - params.slow_cap_margin
+        f = min(1.0, k * params.slow_linear_speed / max(float(np.linalg.norm(ex[:3])), 1e-12),
+                k * params.slow_angular_speed / max(float(np.linalg.norm(ex[3:])), 1e-12))
         dq = dq * f
         s2 *= f
     return ServoCommand(

@@ -59,6 +59,8 @@ servo:
     radius: 0.07                  # m, the paper's last 7 cm
     max_linear_speed: 0.05        # m/s inside the slow zone, so the person can react
     max_angular_speed: 0.3        # rad/s inside the slow zone
+    cap_margin: 0.02              # the hard cap aims this fraction below both caps: the TCP
+                                  # velocity J(q) dq drifts within one period as q moves
   tolerance:
     position: 0.002               # m, converged when both errors are below these
     angle: 0.0175                 # rad (1 deg)
@@ -92,9 +94,10 @@ grasp:
 
 named_poses:
   # Joint positions (rad); FK in control/README.md (tests/control/test_poses.py checks them).
-  # home: camera (= approach axis, hand z) looks forward and 55 deg down at the handover area
-  #   (0.55, 0, 0.30) from 0.45 m, image upright (camera x = the robot's right).
-  home: [-0.342, -1.049, 0.280, -2.311, 0.329, 1.895, 2.227]
+  # home: camera (= approach axis, hand z) looks forward and 65 deg down at the handover area
+  #   (0.55, 0, 0.30) from 0.45 m, image upright (camera x = the robot's right); elbow out to
+  #   the right, wrist well inside its limits (see control/README.md for why).
+  home: [-0.879, -0.876, 0.510, -1.943, 0.570, 1.579, 2.024]
   # bin: TCP 0.40 m above the desk over the bin at (0, -0.45), hand pointing straight down.
   bin: [-0.722, -0.474, -0.727, -2.234, -0.322, 1.853, 1.581]
   # start: Franka's "ready" pose (arm upright, hand down at (0.31, 0, 0.49)).

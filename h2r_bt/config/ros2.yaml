@@ -62,10 +62,11 @@ clock:
 
 sim:
   # `h2r ros sim`: the MuJoCo world behind the same topics as the real robot.
+  start_pose: home                # named pose (robot.yaml) the arm starts in, as in `h2r run`
+                                  # (executive.yaml start_pose); null: sim.yaml robot.initial_q
   step_s: 0.01                    # sim time advanced per loop iteration (100 Hz, the servo rate)
   real_time_factor: 1.0           # 1.0 = real time, 0 = as fast as it can
   joint_state_rate_hz: 100.0
-  camera_rate_hz: 30.0
   clock_rate_hz: 100.0
   command_timeout_s: 0.2          # no velocity command for this long (sim time) -> zero velocity
   publish_camera_pose: true       # also publish T_base_camera on camera.pose.topic

@@ -6,7 +6,7 @@ import argparse
 import os
 import sys
 
-from h2r_bt.config import get
+from h2r_bt.config import get, load_config
 from h2r_bt.errors import H2RError
 from h2r_bt.ros2.node import load_ros2_config
 
@@ -47,6 +47,18 @@ def _topics(args: argparse.Namespace, cfg: dict) -> int:
     return 0
 
 
+def start_pose_override(cfg: dict) -> list[str]:
+    """``sim.yaml`` override starting the world at ``sim.start_pose`` (robot.yaml named pose)."""
+    name = get(cfg, "sim.start_pose")
+    if name is None:
+        return []
+    poses = get(load_config("robot"), "named_poses")
+    if name not in poses:
+        raise H2RError(f"ros2.yaml sim.start_pose: no named pose '{name}' in robot.yaml "
+                       f"(known: {', '.join(sorted(poses))})")
+    return [f"robot.initial_q={list(map(float, poses[name]))}"]
+
+
 def _sim(args: argparse.Namespace, cfg: dict) -> int:
     from h2r_bt.ros2.node import RosNode
     from h2r_bt.ros2.sim_bridge import SimBridge
@@ -58,7 +70,7 @@ def _sim(args: argparse.Namespace, cfg: dict) -> int:
     except ImportError as exc:
         raise H2RError(f"h2r ros sim needs the simulation (sim.world): {exc}") from None
     world = HandoverWorld(args.scenario, seed=args.seed, resolution=args.resolution,
-                          overrides=args.overrides)
+                          overrides=args.overrides, sim_overrides=start_pose_override(cfg))
     with world, RosNode(str(get(cfg, "nodes.sim"))) as ros:
         bridge = SimBridge(world, ros, cfg)
         rtf = bridge.real_time_factor

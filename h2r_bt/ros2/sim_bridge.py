@@ -49,7 +49,6 @@ class SimBridge:
         self.step_s = float(get(sim, "step_s"))
         self.real_time_factor = float(get(sim, "real_time_factor"))
         self._js_period = 1.0 / float(get(sim, "joint_state_rate_hz"))
-        self._cam_period = 1.0 / float(get(sim, "camera_rate_hz"))
         self._clock_period = 1.0 / float(get(sim, "clock_rate_hz"))
         self._cmd_timeout = float(get(sim, "command_timeout_s"))
         self._depth_encoding = str(get(sim, "depth_encoding"))
@@ -90,7 +89,7 @@ class SimBridge:
         self._recover_timeout = float(get(rob, "recover_timeout_s"))
         node.create_service(Trigger, str(get(rob, "recover_service")), self._on_recover)
 
-        self._next_js = self._next_cam = self._next_clock = -np.inf
+        self._next_js = self._next_clock = -np.inf
         self._last_error: Optional[str] = None
         self._last_frame_seq: Optional[int] = None
         self._moving = False
@@ -181,9 +180,7 @@ class SimBridge:
         if now >= self._next_js:
             self._publish_robot(now)
             self._next_js = now + self._js_period - 1e-9
-        if now >= self._next_cam:
-            self._publish_camera()
-            self._next_cam = now + self._cam_period - 1e-9
+        self._publish_camera()  # each new frame (the sim camera renders at camera.yaml fps)
 
     def _publish_robot(self, now: float) -> None:
         s = self.world.robot.state()

@@ -1,60 +1,21 @@
 """The MuJoCo world behind ROS 2 topics (SimBridge) and the executive's ports on the other side:
 frames, joint states, commands and the clock go over real topics for a short run."""
 
-import threading
-
 import numpy as np
 import pytest
 
-from h2r_bt.ros2.node import RosNode
 from h2r_bt.ros2.ports import Ros2Ports
-from h2r_bt.ros2.sim_bridge import SimBridge
-from sim.world import HandoverWorld
 
 from conftest import wait_until
 
 
 @pytest.fixture
-def running(cfg):
+def running(cfg, sim_world):
     cfg["clock"]["use_sim_time"] = True
     cfg["sim"]["real_time_factor"] = 1.0
-    made, stop, crashed = {}, threading.Event(), []
-
-    def serve():
-        """Build and step the world in one thread: its EGL renderer belongs to that thread."""
-        try:
-            world = HandoverWorld("static-pinch", seed=0, resolution="low")
-            frames = {}
-            real_capture = world.camera.capture_if_due
-
-            def capture_and_remember():  # keep the world's frames to compare with ROS's
-                captured = real_capture()
-                if captured:
-                    f = world.camera.latest()
-                    frames[round(f.stamp, 6)] = f
-                return captured
-
-            world.camera.capture_if_due = capture_and_remember
-            first = world.camera.latest()
-            if first is not None:
-                frames[round(first.stamp, 6)] = first
-            with world, RosNode("e2e_sim") as sim_node:
-                made.update(world=world, bridge=SimBridge(world, sim_node, cfg), frames=frames)
-                made["bridge"].run(stop=stop, duration_s=20.0)
-        except BaseException as exc:  # surfaced by the test
-            crashed.append(exc)
-            raise
-        finally:
-            made.setdefault("world", None)
-
-    thread = threading.Thread(target=serve, daemon=True)
-    thread.start()
-    wait_until(lambda: "world" in made, timeout=30.0)
-    assert not crashed, crashed
+    made = sim_world()
     ports = Ros2Ports.open(cfg, name="e2e_exec")
-    yield made["world"], made["bridge"], ports, made["frames"], crashed
-    stop.set()
-    thread.join(5)
+    yield made["world"], made["bridge"], ports, made["frames"], made["crashed"]
     ports.close()
 
 

@@ -1,0 +1,35 @@
+"""`h2r ros run` end to end: a tree ticks on the ROS ports against the sim bridge and moves the
+simulated arm over the velocity topic, on the sim's /clock."""
+
+from pathlib import Path
+
+import numpy as np
+
+from h2r_bt.config import load_config
+from h2r_bt.ros2.run import RosRun
+from perception.build import build_pipeline
+from perception.ggcnn.postprocess import GraspMaps
+
+TREE = Path(__file__).parent / "trees" / "to_start.yaml"
+
+
+def flat_predict(depth):
+    """Stand-in for the GG-CNN weights (not needed by this tree, which never grasps)."""
+    z = np.zeros_like(depth)
+    return GraspMaps(quality=z + 0.5, angle=z, width_px=z + 30.0)
+
+
+def test_tree_moves_the_sim_arm_over_ros(cfg, sim_world):
+    cfg["clock"]["use_sim_time"] = True
+    cfg["sim"]["real_time_factor"] = 3.0   # the tree ticks on /clock and keeps up
+    made = sim_world()
+    run = RosRun(TREE, cfg, pipeline_factory=lambda clock, robot_cfg, pcfg: build_pipeline(
+        pcfg, clock=clock, mode="concurrent", robot_cfg=robot_cfg, predict=flat_predict))
+    result = run.run(max_time=20.0)
+    assert result["outcome"] == "success", result
+    assert result["node_errors"] == [] and not result["timed_out"]
+    start = np.array(load_config("robot")["named_poses"]["start"])
+    q = made["world"].robot.state().q
+    assert np.max(np.abs(q - start)) < 0.02
+    assert made["bridge"].counts["velocity_commands"] > 50
+    assert not made["crashed"]

@@ -13,7 +13,6 @@ reason, the tree is shut down and the arm is stopped.
 from __future__ import annotations
 
 import json
-import sys
 import time
 from pathlib import Path
 from typing import IO, Any, Callable, Iterable, Optional, Union

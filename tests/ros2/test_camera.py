@@ -9,7 +9,7 @@ from h2r_bt.ros2 import convert
 from h2r_bt.ros2.camera import Ros2Camera
 from h2r_bt.ros2.node import qos
 
-from conftest import wait_until
+from ros2_helpers import wait_until
 
 K = np.array([[61.5, 0, 16.0], [0, 61.5, 12.0], [0, 0, 1]])
 

@@ -6,7 +6,7 @@ import pytest
 
 from h2r_bt.ros2.ports import Ros2Ports
 
-from conftest import wait_until
+from ros2_helpers import wait_until
 
 
 @pytest.fixture

@@ -2,7 +2,6 @@
 JSON results, equal to the same pipeline run in lockstep on that frame."""
 
 import json
-import threading
 import time
 
 import numpy as np
@@ -12,7 +11,6 @@ from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import String
 
 from h2r_bt.clock import ManualClock
-from h2r_bt.ports import Frame
 from h2r_bt.ros2 import convert
 from h2r_bt.ros2.camera import Ros2Camera
 from h2r_bt.ros2.clock import Ros2Clock
@@ -21,7 +19,7 @@ from h2r_bt.ros2.perception_node import PerceptionNode, snapshot_to_json
 from perception.build import build_pipeline
 from perception.ggcnn.postprocess import GraspMaps
 
-from conftest import wait_until
+from ros2_helpers import wait_until
 
 H, W = 120, 160
 

@@ -14,7 +14,7 @@ from h2r_bt.ros2 import convert
 from h2r_bt.ros2.node import qos
 from h2r_bt.ros2.robot import Ros2Robot
 
-from conftest import fake_fk, wait_until
+from ros2_helpers import fake_fk, wait_until
 
 
 class FakeDriver:

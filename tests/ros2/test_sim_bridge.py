@@ -12,7 +12,7 @@ from h2r_bt.ros2.clock import Ros2Clock
 from h2r_bt.ros2.robot import Ros2Robot
 from h2r_bt.ros2.sim_bridge import SimBridge
 
-from conftest import fake_fk, wait_until
+from ros2_helpers import fake_fk, wait_until
 
 K = np.array([[40.0, 0, 16], [0, 40.0, 12], [0, 0, 1]])
 

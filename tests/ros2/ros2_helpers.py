@@ -1,0 +1,25 @@
+"""Helpers for the ROS 2 tests (a uniquely named module: ``conftest`` names clash across folders)."""
+
+import time
+
+import numpy as np
+
+
+def wait_until(predicate, timeout=5.0, poll=0.005, action=None):
+    """Poll ``predicate`` (calling ``action`` each round, e.g. a re-publish) until it is true."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if action is not None:
+            action()
+        value = predicate()
+        if value:
+            return value
+        time.sleep(poll)
+    raise AssertionError(f"condition not met within {timeout} s")
+
+
+def fake_fk(q):
+    """A stand-in FK for port tests: translation = first three joints (exact, easy to check)."""
+    T = np.eye(4)
+    T[:3, 3] = np.asarray(q, float)[:3]
+    return T

@@ -20,7 +20,7 @@ import numpy as np
 
 from h2r_bt.errors import H2RError
 from h2r_bt.ports import Frame
-from perception.imaging import depth_edges, upsample_mask
+from perception.imaging import depth_edges, upsample_mask_labels
 from perception.onnx_backend import OnnxModel
 from perception.types import Candidate, Detections, frozen
 
@@ -55,12 +55,16 @@ class DepthDetector:
         ids = [i for i in range(1, n) if area_m2[i] >= self.min_area_m2]
         ids.sort(key=lambda i: mean[i])
         shape = frame.depth.shape
+        chosen = ids[: self.max_candidates]
+        lut = np.zeros(n, np.uint8)
+        lut[chosen] = np.arange(1, len(chosen) + 1)
+        full = upsample_mask_labels(lut[labels], shape)
+        full[frame.depth <= 0] = 0
         out = []
-        for i in ids[: self.max_candidates]:
+        for k, i in enumerate(chosen, start=1):
             x, y, w, h = (int(v) for v in stats[i, :4])
-            full = upsample_mask(labels == i, shape) & (frame.depth > 0)
             bbox = (x * s, y * s, min((x + w) * s, shape[1]), min((y + h) * s, shape[0]))
-            out.append(Candidate(bbox=bbox, mask=frozen(full), score=1.0, label="region",
+            out.append(Candidate(bbox=bbox, mask=frozen(full == k), score=1.0, label="region",
                                  mean_depth=float(mean[i])))
         return Detections(tuple(out), "depth")
 

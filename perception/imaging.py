@@ -52,6 +52,13 @@ def upsample_mask(mask: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
                       interpolation=cv2.INTER_NEAREST).astype(bool)
 
 
+def upsample_mask_labels(labels: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+    """Nearest-neighbour resize of a uint8 label image to ``shape`` (rows, cols)."""
+    if labels.shape == tuple(shape):
+        return labels.copy()
+    return cv2.resize(labels, (shape[1], shape[0]), interpolation=cv2.INTER_NEAREST)
+
+
 def dilate(mask: np.ndarray, radius_px: int) -> np.ndarray:
     """Grow a bool mask by a disc of ``radius_px`` pixels (0: unchanged). Large radii use a
     distance transform (linear time) instead of a huge structuring element."""

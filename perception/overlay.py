@@ -5,6 +5,7 @@
   the centre).
 - :func:`grasp_map_overlay`: side by side, the imaginary-plane depth fed to GG-CNN and the
   filtered quality map (blocked human margin in grey), both with the grasp drawn.
+- :func:`detection_overlay`: every detector candidate (yellow) and the chosen target (green).
 - :func:`depth_image`: the depth frame as a colour map (black: no reading).
 All return RGB uint8 arrays; write them with ``cv2.imwrite(path, rgb[..., ::-1])``.
 """
@@ -105,3 +106,22 @@ def grasp_map_overlay(result, grasp=None) -> Optional[np.ndarray]:
     cv2.putText(qimg, "quality (grey: human margin)", (6, 16), cv2.FONT_HERSHEY_SIMPLEX, 0.45,
                 (255, 255, 255), 1, cv2.LINE_AA)
     return np.concatenate([dimg, np.full((d.shape[0], 4, 3), 255, np.uint8), qimg], axis=1)
+
+
+def detection_overlay(snap: PerceptionSnapshot) -> np.ndarray:
+    """The frame with every detector candidate (thin yellow box, its mean depth) and the chosen
+    target after human removal (green mask and box)."""
+    img = snap.frame.rgb.copy()
+    for cand in snap.candidates:
+        x0, y0, x1, y1 = cand.bbox
+        cv2.rectangle(img, (x0, y0), (x1 - 1, y1 - 1), (255, 220, 0), 1)
+        cv2.putText(img, f"{cand.label} {cand.mean_depth:.2f} m", (x0 + 2, max(y0 + 12, 12)),
+                    cv2.FONT_HERSHEY_SIMPLEX, 0.4, (255, 220, 0), 1, cv2.LINE_AA)
+    if snap.target is not None:
+        _tint(img, snap.target.mask, np.array(TARGET, np.float32), 0.5)
+        x0, y0, x1, y1 = snap.target.bbox
+        cv2.rectangle(img, (x0, y0), (x1 - 1, y1 - 1), TARGET, 2)
+    text = (f"target {snap.target.label} {snap.target.mean_depth:.3f} m" if snap.target
+            else snap.reason[:70])
+    cv2.putText(img, text, (8, 20), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (255, 255, 255), 1, cv2.LINE_AA)
+    return img

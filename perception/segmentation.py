@@ -35,17 +35,6 @@ def _sub(frame: Frame, step: int) -> tuple[np.ndarray, np.ndarray]:
     return rgb, depth
 
 
-def base_points(depth: np.ndarray, K: np.ndarray, T_base_camera: np.ndarray,
-                step: int = 1) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Base-frame x, y, z of every pixel of a (possibly subsampled) depth image."""
-    h, w = depth.shape
-    fx, fy, cx, cy = K[0, 0], K[1, 1], K[0, 2], K[1, 2]
-    u = ((np.arange(w, dtype=np.float32) * step - cx) / fx)[None, :]
-    v = ((np.arange(h, dtype=np.float32) * step - cy) / fy)[:, None]
-    T = np.asarray(T_base_camera, np.float32)
-    return tuple(depth * (T[i, 0] * u + T[i, 1] * v + T[i, 2]) + T[i, 3] for i in range(3))
-
-
 class Desk:
     """The robot's desk top in the base frame (``segmentation.desk``): a rectangle at height
     ``z``; points within ``margin`` of it are desk, never a person (legs seen beyond its edge at
@@ -59,10 +48,23 @@ class Desk:
 
     def mask(self, depth: np.ndarray, K: np.ndarray, T_base_camera: np.ndarray,
              step: int) -> np.ndarray:
-        x, y, z = base_points(depth, K, T_base_camera, step)
+        h, w = depth.shape
+        fx, fy, cx, cy = K[0, 0], K[1, 1], K[0, 2], K[1, 2]
+        u = ((np.arange(w, dtype=np.float32) * step - cx) / fx)[None, :]
+        v = ((np.arange(h, dtype=np.float32) * step - cy) / fy)[:, None]
+        T = np.asarray(T_base_camera, np.float32)
         m = self.margin
-        return ((np.abs(z - self.z) <= m) & (x >= self.x[0] - m) & (x <= self.x[1] + m)
-                & (y >= self.y[0] - m) & (y <= self.y[1] + m))
+        z = depth * (T[2, 0] * u + T[2, 1] * v + T[2, 2]) + T[2, 3]
+        out = np.abs(z - self.z) <= m
+        rows, cols = np.nonzero(out)  # x, y only where the height fits (a few pixels)
+        if rows.size:
+            d, uu, vv = depth[rows, cols], u[0, cols], v[rows, 0]
+            x = d * (T[0, 0] * uu + T[0, 1] * vv + T[0, 2]) + T[0, 3]
+            y = d * (T[1, 0] * uu + T[1, 1] * vv + T[1, 2]) + T[1, 3]
+            inside = ((x >= self.x[0] - m) & (x <= self.x[1] + m)
+                      & (y >= self.y[0] - m) & (y <= self.y[1] + m))
+            out[rows[~inside], cols[~inside]] = False
+        return out
 
 
 def _finish(mask: np.ndarray, depth_sub: np.ndarray, frame: Frame, step: int,
@@ -110,8 +112,7 @@ class SkinHandSegmenter:
         usable &= ~self.desk.mask(depth, frame.K, frame.T_base_camera, s)
         weak = usable & (m2 <= self.weak2)
         n, labels, stats, _ = cv2.connectedComponentsWithStats(weak.view(np.uint8), connectivity=8)
-        keep = np.zeros(n, bool)
-        keep[np.unique(labels[usable & (m2 <= self.strong2)])] = True
+        keep = np.bincount(labels[usable & (m2 <= self.strong2)], minlength=n) > 0
         keep[0] = False
         keep &= stats[:, cv2.CC_STAT_AREA] >= self.min_area
         mask = keep[labels]
@@ -169,8 +170,7 @@ class LayerBodySegmenter:
         person_colour = share[ycc[..., 1] // q, ycc[..., 2] // q] >= self.min_share
         candidate = (seeds | (valid & person_colour)).view(np.uint8)
         n, labels = cv2.connectedComponents(candidate, connectivity=8)
-        touching = np.zeros(n, bool)
-        touching[np.unique(labels[seeds])] = True
+        touching = np.bincount(labels[seeds], minlength=n) > 0
         touching[0] = False
         mask = touching[labels]
         if self.close > 0:

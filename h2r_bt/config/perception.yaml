@@ -89,3 +89,8 @@ grasp:
   weights: null              # GG-CNN weights file (null: the shipped ones, see ggcnn.yaml)
   backend: auto              # GG-CNN backend: auto (fastest matching torch) | onnxruntime | opencv | torch
   threads: 1                 # GG-CNN intra-op threads (layer 1 runs beside it on the other core)
+
+perceive:                    # h2r perceive defaults
+  start_s: 0.3               # first frame this long after the person has presented (arrive ends)
+  frames: 1
+  every_s: 0.5               # sim time between frames

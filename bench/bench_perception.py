@@ -1,0 +1,189 @@
+"""Perception benchmark: per-worker throughput and capture -> grasp-in-snapshot latency.
+
+    python bench/bench_perception.py --out bench/results/perception.json
+
+Frames are rendered first (640x480 sim frames of a person presenting an object; rendering is not
+timed), then fed to the concurrent pipeline on the wall clock:
+
+- ``camera_rate``: frames arrive at the camera rate (30 fps), each stamped at submission (its
+  capture time); end-to-end latency = time the grasp for that frame appears in the snapshot
+  minus its capture stamp. Goal: median <= 33 ms.
+- ``saturated``: a new frame is always waiting, so every worker runs as fast as it can: its
+  throughput (results per second). Goal: every worker >= 30 fps.
+- ``lockstep``: each module alone on one thread, compute time per frame (median, p99).
+
+The machine's core count and load average are recorded: the numbers are only comparable on an
+idle machine with the same cores.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import os
+import platform
+import sys
+import threading
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+from h2r_bt.clock import ManualClock, WallClock  # noqa: E402
+from perception.build import build_pipeline, load_perception_config  # noqa: E402
+from perception.workers import WORKERS  # noqa: E402
+
+
+def stats_ms(values) -> dict:
+    v = np.asarray(values, float) * 1e3
+    if v.size == 0:
+        return {"n": 0}
+    return {"n": int(v.size), "median": round(float(np.median(v)), 2),
+            "p99": round(float(np.percentile(v, 99)), 2), "mean": round(float(v.mean()), 2)}
+
+
+def render_frames(n: int, seed: int, scenario: str, overrides) -> list:
+    from sim.world import HandoverWorld
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        world = HandoverWorld(scenario, seed, overrides=["human.arrive.duration=0.1", *overrides])
+    try:
+        world.advance(0.3)
+        frames = []
+        for _ in range(n):
+            world.advance(1 / 30)
+            frames.append(world.camera.latest())
+        return frames
+    finally:
+        world.close()
+
+
+def run_concurrent(cfg, frames, seconds: float, period: float) -> dict:
+    """Feed frames every ``period`` s (0: keep one always waiting) for ``seconds``."""
+    clock = WallClock()
+    pipe = build_pipeline(cfg, clock=clock, mode="concurrent")
+    latencies, grasps = [], []
+    lock = threading.Lock()
+
+    def on_grasp(snap):
+        now = clock.now()
+        with lock:
+            if snap.slots["grasp"].seq == snap.seq:
+                latencies.append(now - snap.frame_stamp)
+                grasps.append(snap.grasp is not None)
+
+    pipe.on_grasp(on_grasp)
+    compute = {name: [] for name in WORKERS}
+    with pipe:
+        # Warm-up (first calls allocate), then reset counters.
+        for f in frames[:5]:
+            pipe.submit(dataclasses.replace(f, stamp=clock.now()))
+            time.sleep(0.1)
+        with lock:
+            latencies.clear()
+            grasps.clear()
+        start_counts = {n: w.processed for n, w in pipe.workers.items()}
+        t0 = time.perf_counter()
+        i = 0
+        last_seen = {n: None for n in WORKERS}
+        while time.perf_counter() - t0 < seconds:
+            f = frames[i % len(frames)]
+            i += 1
+            pipe.submit(dataclasses.replace(f, seq=10_000 + i, stamp=clock.now()))
+            for name in WORKERS:
+                s = pipe.snapshot().slots[name]
+                if s.seq is not None and s.seq != last_seen[name]:
+                    last_seen[name] = s.seq
+                    compute[name].append(s.compute_s)
+            time.sleep(period if period > 0 else 0.001)
+        elapsed = time.perf_counter() - t0
+        counts = {n: w.processed - start_counts[n] for n, w in pipe.workers.items()}
+        stats = pipe.stats()
+    return {
+        "seconds": round(elapsed, 2), "frames_submitted": i,
+        "workers": {n: {"fps": round(counts[n] / elapsed, 1), "results": counts[n],
+                        "compute_ms": stats_ms(compute[n]), "failed": stats[n]["failed"]}
+                    for n in WORKERS},
+        "layer1_frames_dropped": stats["layer1_frames_dropped"],
+        "grasp_frames_dropped": stats["grasp"]["dropped"],
+        "end_to_end_ms": stats_ms(latencies),
+        "grasp_found_ratio": round(float(np.mean(grasps)), 3) if grasps else None,
+    }
+
+
+def run_lockstep(cfg, frames, repeats: int) -> dict:
+    pipe = build_pipeline(cfg, clock=ManualClock(), mode="lockstep")
+    per = {n: [] for n in WORKERS}
+    total = []
+    for r in range(repeats):
+        for f in frames:
+            t = time.perf_counter()
+            snap = pipe.process(f)
+            total.append(time.perf_counter() - t)
+            for n in WORKERS:
+                per[n].append(snap.slots[n].compute_s)
+    return {"compute_ms": {n: stats_ms(v) for n, v in per.items()},
+            "all_modules_serial_ms": stats_ms(total)}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--out", default="bench/results/perception.json")
+    ap.add_argument("--seconds", type=float, default=8.0, help="per concurrent run")
+    ap.add_argument("--frames", type=int, default=30, help="distinct rendered frames")
+    ap.add_argument("--scenario", default="static-pinch")
+    ap.add_argument("--set", dest="overrides", action="append", default=[],
+                    help="scenario override (e.g. object=mustard)")
+    ap.add_argument("--perception-set", dest="pset", action="append", default=[],
+                    help="perception.yaml override (e.g. grasp.weights=FILE)")
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args(argv)
+
+    cfg = load_perception_config(args.pset)
+    frames = render_frames(args.frames, args.seed, args.scenario,
+                           ["human.motion=tremor", *args.overrides])
+    h, w = frames[0].depth.shape
+    load_before = os.getloadavg()
+    result = {
+        "benchmark": "perception", "resolution": [w, h], "scenario": args.scenario,
+        "overrides": args.overrides, "perception_overrides": args.pset,
+        "cpu_count": os.cpu_count(), "load_average_before": [round(v, 2) for v in load_before],
+        "python": platform.python_version(),
+        "goals": {"worker_fps_min": 30.0, "end_to_end_median_ms_max": 33.0},
+        "lockstep": run_lockstep(cfg, frames[:10], 2),
+        "camera_rate": run_concurrent(cfg, frames, args.seconds, 1 / 30),
+        "saturated": run_concurrent(cfg, frames, args.seconds, 0.0),
+    }
+    try:
+        from perception.build import load_grasp_net
+
+        result["ggcnn_backend"] = load_grasp_net(cfg["grasp"]).backend_name
+    except Exception as exc:  # report, do not hide: the runs above already needed it
+        result["ggcnn_backend"] = f"error: {exc}"
+    result["load_average_after"] = [round(v, 2) for v in os.getloadavg()]
+    sat = result["saturated"]["workers"]
+    e2e = result["camera_rate"]["end_to_end_ms"].get("median")
+    result["meets_goals"] = {
+        "every_worker_30fps": all(v["fps"] >= 30 for v in sat.values()),
+        "end_to_end_median_33ms": e2e is not None and e2e <= 33.0,
+    }
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(result, indent=1))
+    print(json.dumps({"saturated_fps": {k: v["fps"] for k, v in sat.items()},
+                      "end_to_end_ms": result["camera_rate"]["end_to_end_ms"],
+                      "lockstep_compute_ms": {k: v.get("median") for k, v in
+                                              result["lockstep"]["compute_ms"].items()},
+                      "meets_goals": result["meets_goals"], "load": result["load_average_before"]},
+                     indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -137,7 +137,7 @@ def add_arms(spec: mujoco.MjSpec, h: dict, stand: dict, floor_z: float, margin: 
 POSTURES = {
     "rest": ((0.3, 0.3), (0.2, 0.2)),
     "open": ((0.08, 0.05), (0.1, 0.05)),
-    "pinch": ((1.25, 0.75), (0.9, 0.5)),
+    "pinch": ((1.45, 0.25), (1.0, 0.5)),
     "side": ((0.6, 0.6), (0.5, 0.3)),
     "palm": ((0.15, 0.1), (0.15, 0.1)),
     "two-hands": ((0.45, 0.35), (0.4, 0.3)),
@@ -173,9 +173,10 @@ def presentation_layout(h: dict, mode: str, obj: ObjectSpec | None, P: np.ndarra
     ext = lambda u: obj.half_extent_along(u, object_R)  # noqa: E731
     hx, hy, hz = ext(xH), ext(yH), ext(Z)
     if mode == "pinch":
-        # Palm down above and behind the object; curled fingertips on its upper back.
+        # Palm down over the object's back edge, fingers hanging down its back face, the
+        # thumb on its side: the front and most of the top stay visible to the robot.
         R = frame_from_axes(-xH, -Z)
-        pos = P + xH * (hx + 0.055) + Z * (hz + 0.035)
+        pos = P + xH * (hx + pl / 2 - 0.012) + Z * (hz + pt / 2 + 0.004)
         return Layout([HandPose("r", pos, R, "pinch")], P.copy(), object_R)
     if mode == "side":
         # Palm against the object's side (the person's right), thumb up, fingers forward.

@@ -47,6 +47,7 @@ def build_spec(robot_cfg: dict, camera_cfg: dict, sim_cfg: dict, scenario: dict,
     """Return (spec, SceneInfo) for ``scenario`` (a validated scenario dict)."""
     spec = mujoco.MjSpec()
     spec.modelname = "h2r_handover"
+    spec.compiler.degree = False  # joint ranges in radians
     phys = sim_cfg["physics"]
     spec.option.timestep = float(phys["timestep"])
     spec.option.integrator = getattr(mujoco.mjtIntegrator, f"mjINT_{str(phys['integrator']).upper()}")

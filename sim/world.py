@@ -81,7 +81,7 @@ class HandoverWorld:
 
         # Initial state: arm at the start configuration, fingers at the initial opening.
         rs = self.sim_cfg["robot"]
-        q0 = np.asarray(rs["initial_q"], float)
+        q0 = np.asarray(self.start_q(), float)
         d.qpos[self.robot._arm_qadr] = q0
         d.qpos[self.robot._fing_qadr] = float(rs["initial_gripper_width"]) / 2
         self.q_start = q0.copy()
@@ -135,6 +135,22 @@ class HandoverWorld:
         self.camera.capture_if_due()
 
     # --- setup helpers ----------------------------------------------------------------------
+    def start_q(self) -> list:
+        """sim.yaml robot.initial_q, or robot.yaml named_poses[robot.initial_pose]."""
+        from h2r_bt.errors import H2RError
+
+        rs = self.sim_cfg["robot"]
+        q = rs.get("initial_q")
+        if q is None:
+            name = rs.get("initial_pose", "home")
+            poses = self.robot_cfg.get("named_poses") or {}
+            if name not in poses:
+                raise H2RError(f"sim.yaml robot.initial_pose '{name}' is not in robot.yaml named_poses")
+            q = poses[name]
+        if not (isinstance(q, list) and len(q) == 7):
+            raise H2RError(f"sim start configuration must be 7 joint angles, got {q!r}")
+        return [float(v) for v in q]
+
     def _T_world_base(self) -> np.ndarray:
         from sim.geometry import homogeneous, rpy_mat
 

@@ -10,9 +10,10 @@ physics:
   gravity: [0.0, 0.0, -9.81]
 
 robot:
-  # Initial configuration (rad) the sim starts in: the hand raised, camera looking forward and
-  # down at the handover area (~0.45 m). Control's named_poses.home should agree with this.
-  initial_q: [-0.3417, -1.3984, 0.2890, -2.6156, 0.4495, 2.0111, 2.1578]
+  # Start configuration: initial_q (7 joint angles, rad) or, when null, robot.yaml
+  # named_poses[initial_pose] (control/ owns the named poses; home looks at the handover area).
+  initial_q: null
+  initial_pose: home
   initial_gripper_width: 0.07     # m
   # Joint-velocity interface: a stiff velocity servo per joint (torque limited by the URDF's
   # effort), gravity compensated like the Panda's own controller.

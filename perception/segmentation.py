@@ -6,7 +6,8 @@
   with depth: only pixels with a reading nearer than ``max_depth`` count, and pixels next to the
   skin at the same depth (within ``depth_grow_m``) join too.
 - :class:`LayerBodySegmenter` (the person behind and around the object): the depth layer
-  behind the handover area (``seed_min_depth``..``seed_max_depth``: torso, head, far arm)
+  behind the handover area (from ``seed_behind_m`` behind the nearest things — the object and
+  the hand — but at least ``seed_min_depth``, up to ``seed_max_depth``: torso, head, far arm)
   is person; a chroma histogram learned from that layer, in this very frame, finds the same
   clothing and skin nearer to the camera (the arm, the sleeve, the hand) where it connects to the
   layer in the image. No fixed colours, so it is independent of the skin model.
@@ -133,6 +134,8 @@ class LayerBodySegmenter:
         self.step = int(step)
         self.desk = desk
         self.seed_min = float(cfg["seed_min_depth"])
+        self.seed_behind = float(cfg["seed_behind_m"])
+        self.near_pct = float(cfg["near_percentile"])
         self.seed_max = float(cfg["seed_max_depth"])
         self.seed_area = float(cfg["seed_min_area_m2"])
         self.bins = int(cfg["chroma_bins"])
@@ -147,7 +150,13 @@ class LayerBodySegmenter:
         fx = float(frame.K[0, 0]) / s
         valid = (depth > self.min_depth) & (depth < self.seed_max)
         valid &= ~self.desk.mask(depth, frame.K, frame.T_base_camera, s)
-        layer = valid & (depth >= self.seed_min)
+        # The person's layer starts seed_behind_m behind the nearest things (the object and the
+        # hand holding it), so it follows the camera as the arm approaches.
+        seed_min = self.seed_min
+        if valid.any():
+            seed_min = max(seed_min, float(np.percentile(depth[valid], self.near_pct))
+                           + self.seed_behind)
+        layer = valid & (depth >= seed_min)
         # Seed layer = large connected parts of the far layer (a person, not a speck).
         n, labels, stats, _ = cv2.connectedComponentsWithStats(layer.view(np.uint8), connectivity=8)
         if n > 1:
@@ -176,7 +185,7 @@ class LayerBodySegmenter:
         if self.close > 0:
             k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * self.close + 1,) * 2)
             mask = cv2.morphologyEx(mask.view(np.uint8), cv2.MORPH_CLOSE, k).astype(bool)
-        near = mask & (depth > self.min_depth) & (depth < self.seed_min)
+        near = mask & (depth > self.min_depth) & (depth < seed_min)
         full = upsample_mask(mask, frame.depth.shape)
         if self.margin > 0 and near.any():
             ref = float(np.median(depth[near]))

@@ -49,10 +49,12 @@ class Worker:
     """Runs ``fn(payload)`` on its own thread for the newest posted payload.
 
     ``post`` replaces a payload that is still waiting (counted in ``dropped``). Each run becomes
-    a :class:`Stamped` handed to ``on_result``; exceptions become the result's ``error``.
+    a :class:`Stamped` handed to ``on_result(result, payload)``; exceptions become the result's
+    ``error``.
     """
 
-    def __init__(self, name: str, fn: Callable, on_result: Callable[[Stamped], None], clock: Clock):
+    def __init__(self, name: str, fn: Callable, on_result: Callable[[Stamped, object], None],
+                 clock: Clock):
         self.name = name
         self.fn = fn
         self.on_result = on_result
@@ -79,7 +81,7 @@ class Worker:
         self.processed += 1
         self.failed += error is not None
         self.compute_total += compute
-        self.on_result(result)
+        self.on_result(result, payload)
         return result
 
     # -- concurrent mode ----------------------------------------------------------------------
@@ -245,27 +247,24 @@ class PerceptionPipeline:
             self._bundles[frame.seq] = {"_frame": frame}
             self._prune()
 
-    def _on_result(self, result: Stamped) -> None:
+    def _on_result(self, result: Stamped, payload) -> None:
         forward: Optional[LayerInput] = None
         next_frame: Optional[Frame] = None
         with self._lock:
-            previous = self._latest.get(result.worker)
-            if previous is None or result.seq >= previous.seq:
-                self._latest[result.worker] = result
+            # Each worker finishes its inputs in submission order, and layer 1 takes one frame
+            # at a time: the newest result is the last one in (frame seqs may restart, e.g. with a
+            # new simulated world, so they are not compared).
+            self._latest[result.worker] = result
             bundle = self._bundles.get(result.seq)
             if result.worker == LAYER2:
-                done_input = bundle.get("_input") if bundle else None
-                if done_input is not None and (self._consistent is None
-                                               or result.seq >= self._consistent[1].seq):
-                    self._consistent = (done_input, result)
-            elif bundle is not None:
+                self._consistent = (payload, result)
+            elif bundle is not None and bundle.get("_frame") is payload:
                 bundle[result.worker] = result
                 if all(name in bundle for name in LAYER1) and "_input" not in bundle:
                     forward = LayerInput(bundle["_frame"], bundle["detection"], bundle["body"],
                                          bundle["hand"])
                     bundle["_input"] = forward
-                    if self._complete is None or result.seq >= self._complete.frame.seq:
-                        self._complete = forward
+                    self._complete = forward
                     if self.mode == "concurrent":
                         self._layer1_busy = False
                         if self._layer1_waiting is not None:

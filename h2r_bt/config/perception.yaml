@@ -56,8 +56,10 @@ segmentation:
   body:
     backend: layer           # layer (depth layer of the person + colours learned from it) | onnx
     min_depth: 0.12          # m, nearer readings are ignored (blind zone, the robot's fingers)
-    seed_min_depth: 0.62     # m, the person's torso/head: the layer from here ...
-    seed_max_depth: 1.5      # m, ... to here is person (regions of at least seed_min_area_m2)
+    seed_behind_m: 0.2       # m, the person's layer starts this far behind the nearest things
+    near_percentile: 2       #    (this percentile of the valid depths: object and hand) ...
+    seed_min_depth: 0.3      # m, ... but not nearer than this
+    seed_max_depth: 1.5      # m, ... and ends here (regions of at least seed_min_area_m2)
     seed_min_area_m2: 0.001  # about 3 x 3 cm (specks of other things are not a person)
     chroma_bins: 32          # Cr/Cb histogram of the layer, bins per axis
     min_colour_share: 0.002  # a nearer pixel is person-coloured when its bin holds this share

@@ -158,3 +158,16 @@ def test_modes_are_enforced():
         PerceptionPipeline(modules, ManualClock(), 0.2, mode="concurrent").process(next(frames(1)))
     with pytest.raises(ValueError):
         PerceptionPipeline({"detection": None}, ManualClock(), 0.2)
+
+
+def test_lockstep_follows_the_frames_even_when_seqs_restart():
+    modules, seen = fake_modules()
+    clock = ManualClock()
+    pipe = PerceptionPipeline(modules, clock, max_age_s=0.2, mode="lockstep")
+    first = list(frames(5, clock))
+    for f in first:
+        pipe.process(f)
+    again = dataclasses.replace(first[1], stamp=clock.now())  # a new world starts at seq 1
+    snap = pipe.process(again)
+    assert snap.frame is again and snap.seq == 1
+    assert {s.seq for s in snap.slots.values()} == {1}

@@ -82,9 +82,49 @@ def log_manipulability(J: np.ndarray, weights: np.ndarray) -> float:
     return 0.5 * logdet if sign > 0 else -np.inf
 
 
-def manipulability_gradient(jacobian: Callable[[np.ndarray], np.ndarray], q: np.ndarray,
-                            weights: np.ndarray, eps: float = 1e-4) -> np.ndarray:
-    """Central-difference gradient of :func:`log_manipulability` with respect to q."""
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Broadcast cross product over the last axis (np.cross is slow on small arrays)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
+def jacobian_derivatives(J: np.ndarray) -> np.ndarray:
+    """dJ/dq_i for a serial arm of revolute joints, from the geometric Jacobian alone.
+
+    Columns are ``[v_j; z_j]`` (base axes, at the frame origin). For i < j:
+    ``dv_j/dq_i = z_i x v_j`` and ``dz_j/dq_i = z_i x z_j``; for i >= j: ``dv_j/dq_i = z_j x v_i``
+    and ``dz_j/dq_i = 0``. Returns H with ``H[i] = dJ/dq_i`` (n x 6 x n).
+    """
+    n = J.shape[1]
+    V, Z = J[:3].T, J[3:].T  # (n, 3)
+    i_lt_j = np.triu(np.ones((n, n), dtype=bool), 1)[:, :, None]  # [i, j]
+    dv = np.where(i_lt_j, _cross(Z[:, None, :], V[None, :, :]), _cross(Z[None, :, :], V[:, None, :]))
+    dz = np.where(i_lt_j, _cross(Z[:, None, :], Z[None, :, :]), 0.0)
+    return np.concatenate([dv, dz], axis=2).transpose(0, 2, 1)  # (i, row, j)
+
+
+def manipulability_gradient(J: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """Gradient of :func:`log_manipulability` with respect to q, analytically and in O(n).
+
+    ``d log w / dq_i = sum_rj M[r, j] dJ[r, j]/dq_i`` with ``M = W (Jw Jw^T)^-1 Jw``. With the
+    derivatives of :func:`jacobian_derivatives` and ``x . (y x z) = y . (z x x)`` the sum is
+    ``z_i . sum_{j>i} (v_j x Mv_j + z_j x Mz_j) + v_i . sum_{j<=i} (Mv_j x z_j)``.
+    """
+    Jw = J * weights[:, None]
+    M = (np.linalg.solve(Jw @ Jw.T, Jw) * weights[:, None]).T  # (n, 6)
+    V, Z = J[:3].T, J[3:].T
+    Mv, Mz = M[:, :3], M[:, 3:]
+    a = _cross(V, Mv) + _cross(Z, Mz)
+    b = _cross(Mv, Z)
+    a_after = np.cumsum(a[::-1], axis=0)[::-1] - a  # sum over j > i
+    b_upto = np.cumsum(b, axis=0)  # sum over j <= i
+    return np.einsum("ij,ij->i", Z, a_after) + np.einsum("ij,ij->i", V, b_upto)
+
+
+def manipulability_gradient_fd(jacobian: Callable[[np.ndarray], np.ndarray], q: np.ndarray,
+                               weights: np.ndarray, eps: float = 1e-5) -> np.ndarray:
+    """Central-difference gradient of :func:`log_manipulability` (a check for the analytic one)."""
     g = np.zeros(q.size)
     for i in range(q.size):
         dq = np.zeros(q.size)

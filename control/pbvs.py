@@ -72,6 +72,7 @@ class ServoParams:
     slow_linear_speed: float
     slow_angular_speed: float
     slow_cap_margin: float
+    slow_lookahead: float
     tol_position: float
     tol_angle: float
     dls: DlsParams
@@ -94,6 +95,7 @@ class ServoParams:
             slow_linear_speed=float(get(cfg, "servo.slow_zone.max_linear_speed")),
             slow_angular_speed=float(get(cfg, "servo.slow_zone.max_angular_speed")),
             slow_cap_margin=float(get(cfg, "servo.slow_zone.cap_margin")),
+            slow_lookahead=float(get(cfg, "servo.slow_zone.lookahead")),
             tol_position=float(get(cfg, "servo.tolerance.position")),
             tol_angle=float(get(cfg, "servo.tolerance.angle")),
             dls=DlsParams(
@@ -124,6 +126,13 @@ class ServoParams:
             raise H2RError("servo.brake_fraction must be in (0, 1]")
         if self.final_gain * (1.0 / self.rate) >= 1.0 or self.gain / self.rate >= 1.0:
             raise H2RError("servo gains must stay below the control rate (gain/rate < 1)")
+
+    @property
+    def zone_speeds(self) -> tuple[float, float]:
+        """(linear, angular) speeds the servo aims for in the slow zone: cap_margin below the
+        caps, so that the arm's real speed stays inside them."""
+        k = 1.0 - self.slow_cap_margin
+        return k * self.slow_linear_speed, k * self.slow_angular_speed
 
     @property
     def dt(self) -> float:
@@ -158,40 +167,47 @@ def _speed_profile(d: float, v_max: float, accel: float, final_gain: float,
 
 
 def slow_zone_distance(d: float, speed: float, p: ServoParams, dt: float) -> tuple[float, bool]:
-    """(distance one step ahead, inside the slow zone?): the zone is judged on where the TCP
-    will be after this period at its current speed, so the cap holds over the whole zone."""
-    d_next = max(d - speed * dt, 0.0)
+    """(distance ahead, inside the slow zone?): the zone is judged on where the TCP will be
+    ``slow_zone.lookahead`` periods ahead at its current speed, so the arm, which follows a
+    command with some lag, is already at the zone speed when it crosses the zone's edge."""
+    d_next = max(d - p.slow_lookahead * speed * dt, 0.0)
     return d_next, d_next <= p.slow_radius
 
 
+def _norm(v: np.ndarray) -> float:
+    """Euclidean norm of a short vector (np.linalg.norm's overhead dominates at this size)."""
+    return math.sqrt(float(np.dot(v, v)))
+
+
 def _cap(vec: np.ndarray, limit: float) -> np.ndarray:
-    n = float(np.linalg.norm(vec))
+    n = _norm(vec)
     return vec * (limit / n) if n > limit else vec
 
 
 def shape_twist(e_pos: np.ndarray, e_rot: np.ndarray, prev_twist: np.ndarray,
                 p: ServoParams, dt: float) -> np.ndarray:
     """Desired TCP twist from the pose error: the law, the slow zone, the acceleration limits."""
-    d = float(np.linalg.norm(e_pos))
-    th = float(np.linalg.norm(e_rot))
+    v_zone, w_zone = p.zone_speeds
+    d = _norm(e_pos)
+    th = _norm(e_rot)
     v_prev, w_prev = prev_twist[:3], prev_twist[3:]
-    speed_prev = float(np.linalg.norm(v_prev))
+    speed_prev = _norm(v_prev)
     d_next, in_zone = slow_zone_distance(d, speed_prev, p, dt)
     # Outside the zone the angular speed is capped so that it can brake to the zone's angular
     # cap by the time the TCP enters the zone (at its current speed).
     alpha = p.brake_fraction * p.max_angular_accel
     t_zone = max(d_next - p.slow_radius, 0.0) / max(speed_prev, 1e-6)
-    w_cap = p.slow_angular_speed if in_zone else min(p.max_angular_speed,
-                                                     p.slow_angular_speed + alpha * t_zone)
+    w_cap = w_zone if in_zone else min(p.max_angular_speed,
+                                                     w_zone + alpha * t_zone)
     if p.law == "p":
         v = _cap(p.gain * e_pos, p.max_linear_speed)
         w = _cap(p.gain * e_rot, w_cap)
         if in_zone:
-            v = _cap(v, p.slow_linear_speed)
+            v = _cap(v, v_zone)
     else:
         a = p.brake_fraction * p.max_linear_accel
         speed = _speed_profile(d_next, p.max_linear_speed, a, p.final_gain,
-                               p.slow_radius, p.slow_linear_speed)
+                               p.slow_radius, v_zone)
         # Keep the final linear term on the true distance so the last step does not overshoot.
         speed = min(speed, p.final_gain * d)
         v = e_pos * (speed / d) if d > 1e-12 else np.zeros(3)
@@ -201,8 +217,8 @@ def shape_twist(e_pos: np.ndarray, e_rot: np.ndarray, prev_twist: np.ndarray,
     v = v_prev + _cap(v - v_prev, p.max_linear_accel * dt)
     w = w_prev + _cap(w - w_prev, p.max_angular_accel * dt)
     if in_zone:  # the cap wins over the acceleration limit
-        v = _cap(v, p.slow_linear_speed)
-        w = _cap(w, p.slow_angular_speed)
+        v = _cap(v, v_zone)
+        w = _cap(w, w_zone)
     return np.concatenate([v, w])
 
 
@@ -224,7 +240,7 @@ def servo_step(kin: Kinematics, state: RobotState, target: np.ndarray, params: S
     if params.dls.manipulability_gain > 0.0:
         weights = task_weights(params.dls)
         if np.linalg.svd(J * weights[:, None], compute_uv=False)[-1] < params.dls.manipulability_zone:
-            grad = manipulability_gradient(kin.jacobian, q, weights)
+            grad = manipulability_gradient(J, weights)
     dq_null = null_space_velocity(q, limits, params.dls, grad)
     dq, s, saturated = resolve(J, twist, dq_null, lo, hi, params.dls)
     dq = limit_rate(dq, dq_prev, limits.acceleration, dt)
@@ -232,12 +248,12 @@ def servo_step(kin: Kinematics, state: RobotState, target: np.ndarray, params: S
     dq = dq * s2
     # Hard guarantee of the slow-zone caps on what the arm will really do (scaling down is always
     # inside the joint limits).
-    pe, ae = float(np.linalg.norm(e_pos)), float(np.linalg.norm(e_rot))
-    if slow_zone_distance(pe, float(np.linalg.norm(prev_twist[:3])), params, dt)[1]:
+    pe, ae = _norm(e_pos), _norm(e_rot)
+    if slow_zone_distance(pe, _norm(prev_twist[:3]), params, dt)[1]:
         ex = J @ dq
-        k = 1.0 - params.slow_cap_margin
-        f = min(1.0, k * params.slow_linear_speed / max(float(np.linalg.norm(ex[:3])), 1e-12),
-                k * params.slow_angular_speed / max(float(np.linalg.norm(ex[3:])), 1e-12))
+        v_zone, w_zone = params.zone_speeds
+        f = min(1.0, v_zone / max(_norm(ex[:3]), 1e-12),
+                w_zone / max(_norm(ex[3:]), 1e-12))
         dq = dq * f
         s2 *= f
     return ServoCommand(

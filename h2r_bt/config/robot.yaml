@@ -59,8 +59,10 @@ servo:
     radius: 0.07                  # m, the paper's last 7 cm
     max_linear_speed: 0.05        # m/s inside the slow zone, so the person can react
     max_angular_speed: 0.3        # rad/s inside the slow zone
-    cap_margin: 0.02              # the hard cap aims this fraction below both caps: the TCP
-                                  # velocity J(q) dq drifts within one period as q moves
+    cap_margin: 0.05              # the hard cap aims this fraction below both caps, for the
+                                  # drift of J(q) dq within a period and the arm's velocity
+                                  # tracking lag (sim: up to ~3 % while braking)
+    lookahead: 2.0                # control periods: the zone starts where the TCP will be then
   tolerance:
     position: 0.002               # m, converged when both errors are below these
     angle: 0.0175                 # rad (1 deg)

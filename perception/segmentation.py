@@ -2,7 +2,8 @@
 
 - :class:`SkinHandSegmenter` (hand and fingers): a fixed skin-chroma model (an ellipse in
   YCrCb's Cr/Cb plane, Mahalanobis distance) with hysteresis — sure-skin pixels seed, likely-skin
-  pixels 8-connected to them join, which recovers the blended colours at finger edges — fused
+  pixels 8-connected to them join, which recovers the blended colours at finger edges (and
+  highlights, whose washed-out chroma gets a wider radius) — fused
   with depth: only pixels with a reading nearer than ``max_depth`` count, and pixels next to the
   skin at the same depth (within ``depth_grow_m``) join too.
 - :class:`LayerBodySegmenter` (the person behind and around the object): the depth layer
@@ -92,6 +93,8 @@ class SkinHandSegmenter:
         self.strong2 = float(cfg["strong_sigma"]) ** 2
         self.weak2 = float(cfg["weak_sigma"]) ** 2
         self.min_luma = float(cfg["min_luma"])
+        self.highlight_luma = float(cfg["highlight_luma"])
+        self.highlight2 = float(cfg["highlight_sigma"]) ** 2
         self.max_depth = float(cfg["max_depth"])
         self.grow = float(cfg["depth_grow_m"])
         self.min_area = int(cfg["min_area_px"])
@@ -111,7 +114,8 @@ class SkinHandSegmenter:
         m2, luma = self.skin_distance2(rgb)
         usable = (depth > 0) & (depth < self.max_depth) & (luma >= self.min_luma)
         usable &= ~self.desk.mask(depth, frame.K, frame.T_base_camera, s)
-        weak = usable & (m2 <= self.weak2)
+        # Highlights wash chroma out toward grey: bright pixels join with a wider radius.
+        weak = usable & ((m2 <= self.weak2) | ((luma >= self.highlight_luma) & (m2 <= self.highlight2)))
         n, labels, stats, _ = cv2.connectedComponentsWithStats(weak.view(np.uint8), connectivity=8)
         keep = np.bincount(labels[usable & (m2 <= self.strong2)], minlength=n) > 0
         keep[0] = False

@@ -48,6 +48,8 @@ segmentation:
     strong_sigma: 2.5        # Mahalanobis radius of sure skin
     weak_sigma: 3.0          # ... of possible skin (kept only when connected to sure skin)
     min_luma: 40             # darker pixels are not judged (no chroma in shadows)
+    highlight_luma: 225      # brighter pixels (specular highlights) have washed-out chroma ...
+    highlight_sigma: 4.3     # ... and join the hand within this wider radius
     max_depth: 1.5           # m, skin beyond this is not the handover partner's hand
     depth_grow_m: 0.02       # also take non-skin pixels within this depth of touching skin (finger edges)
     min_area_px: 30          # at working resolution: smaller skin specks are noise

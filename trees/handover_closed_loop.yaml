@@ -7,13 +7,15 @@ params:
   detection_timeout_s: 30.0   # s without a graspable object -> detection fail (the paper)
   window: 5                   # frames per grasp window (the paper)
   outlier_m: 0.07             # m, drop a window frame this far from the mean in any axis
+  still_m: 0.02               # m, new window while the kept frames spread more (still moving)
   slow_zone_m: 0.07           # m, slow down in the last 7 cm (the paper)
   slow_speed: 0.05            # m/s, speed cap inside the slow zone
   stale_after_s: 0.1          # s, stop the arm when the newest frame is older than this
   deviation_m: 0.05           # m, abort when the object is this far from where it should be
-  human_margin_m: 0.015       # m, abort when a human point is this close to the grasp point
+  human_margin_m: 0.005       # m, abort when a human point is this close to the gripper's
+                              #    swept volume (fingers, the gap between them, the hand);
+                              #    perception's masks are already grown by ~8 mm
   human_approach_m: 0.03      # m, ... or came this much closer to it during the approach
-  corridor_m: 0.04            # m, ... or is this near the gripper's path
   track_window: 3             # frames in the tracker's sliding window
   freeze_m: 0.06              # m, stop re-selecting when the TCP is this close to the grasp
   max_jump_m: 0.10            # m, ignore a re-selected grasp this far from the current one
@@ -67,7 +69,7 @@ root:
                   - type: SelectGrasp
                     name: SelectGrasp
                     params: {window: $window, max_position_dev: $outlier_m,
-                             timeout_s: $detection_timeout_s}
+                             max_spread: $still_m, timeout_s: $detection_timeout_s}
                   - type: parallel
                     name: Approach
                     params: {policy: SuccessOnOne}   # the servo succeeds; a monitor fails it
@@ -87,8 +89,7 @@ root:
                         params: {margin: $deviation_m}
                       - type: MonitorHumanProximity
                         name: HumanProximity
-                        params: {margin: $human_margin_m, approach_margin: $human_approach_m,
-                                 corridor_radius: $corridor_m}
+                        params: {margin: $human_margin_m, approach_margin: $human_approach_m}
                   - include: deliver.yaml
               - type: sequence
                 name: Ended           # a final outcome was written: leave safely and finish

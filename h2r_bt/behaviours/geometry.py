@@ -36,13 +36,3 @@ def deproject(K: np.ndarray, rows: np.ndarray, cols: np.ndarray, z: np.ndarray) 
     x = (cols - K[0, 2]) * z / K[0, 0]
     y = (rows - K[1, 2]) * z / K[1, 1]
     return np.stack([x, y, z], axis=1)
-
-
-def distance_to_segment(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Distance of each point (N, 3) to the segment a-b."""
-    ab = b - a
-    denom = float(ab @ ab)
-    if denom < 1e-12:
-        return np.linalg.norm(points - a, axis=1)
-    s = np.clip((points - a) @ ab / denom, 0.0, 1.0)
-    return np.linalg.norm(points - (a + s[:, None] * ab), axis=1)

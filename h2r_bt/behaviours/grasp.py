@@ -20,6 +20,8 @@ class SelectGrasp(H2RBehaviour, OutcomeMixin):
     are in, frames deviating from the mean by more than ``max_position_dev`` m in any axis (or
     ``max_quaternion_dev`` in any quaternion component) are dropped; if at least ``min_kept``
     remain their mean becomes ``grasp`` and the node succeeds, otherwise a new window starts.
+    ``max_spread`` (m) also starts a new window while the kept frames spread farther than that
+    from their mean: the arm does not set off toward an object that is still being brought in.
     Fails with ``detection_fail`` when no window is accepted within ``timeout_s``.
     """
 
@@ -28,6 +30,7 @@ class SelectGrasp(H2RBehaviour, OutcomeMixin):
         "max_position_dev": (float, 0.07, "drop a frame this far from the mean in any axis (m)"),
         "max_quaternion_dev": (float, 0.2, "drop a frame whose quaternion deviates this much"),
         "min_kept": (int, 3, "fewer frames left than this: start a new window"),
+        "max_spread": (float, 0.02, "new window while kept frames spread more than this (m)"),
         "timeout_s": (float, 30.0, "detection fail when no window is accepted in time (s)"),
         "max_age_s": (float, 0.2, "frames older than this do not count (s)"),
     }
@@ -49,7 +52,7 @@ class SelectGrasp(H2RBehaviour, OutcomeMixin):
             self.window.append(view.grasp)
             if len(self.window) >= p["window"]:
                 result = filter_window(self.window, p["max_position_dev"],
-                                       p["max_quaternion_dev"], p["min_kept"])
+                                       p["max_quaternion_dev"], p["min_kept"], p["max_spread"])
                 self.window = []
                 if result.grasp is not None:
                     self.write(keys.GRASP, result.grasp)

@@ -114,13 +114,16 @@ def mean_grasp(grasps: Sequence[Grasp]) -> Grasp:
 
 
 def filter_window(grasps: Sequence[Grasp], max_position_dev: float = 0.07,
-                  max_quaternion_dev: float = 0.2, min_kept: int = 3) -> WindowResult:
+                  max_quaternion_dev: float = 0.2, min_kept: int = 3,
+                  max_spread: float = float("inf")) -> WindowResult:
     """Drop frames deviating from the window mean; average the rest, or reject the window.
 
     A frame is dropped when any of |x - mean_x|, |y - mean_y|, |z - mean_z| exceeds
     ``max_position_dev`` (m) or any quaternion component deviates from the mean quaternion by
     more than ``max_quaternion_dev``. With fewer than ``min_kept`` frames left the window is
-    rejected (``grasp`` is None) and the caller starts a new one.
+    rejected (``grasp`` is None) and the caller starts a new one. ``max_spread`` (an addition
+    to the paper, off by default) also rejects the window when a kept frame lies farther than
+    that from the kept frames' mean in any axis: the object is still moving.
     """
     if not grasps:
         return WindowResult(None, (), (), "empty window")
@@ -137,4 +140,9 @@ def filter_window(grasps: Sequence[Grasp], max_position_dev: float = 0.07,
     if len(kept) < min_kept:
         return WindowResult(None, tuple(kept), tuple(dropped),
                             f"{len(dropped)} of {len(grasps)} frames dropped as outliers")
+    kept_pos = pos[kept]
+    spread = float(np.max(np.abs(kept_pos - kept_pos.mean(axis=0))))
+    if spread > max_spread:
+        return WindowResult(None, tuple(kept), tuple(dropped),
+                            f"object still moving ({spread * 1000:.0f} mm spread)")
     return WindowResult(mean_grasp([grasps[i] for i in kept]), tuple(kept), tuple(dropped))

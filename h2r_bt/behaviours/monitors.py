@@ -13,8 +13,7 @@ from py_trees.common import Status
 from h2r_bt.behaviours import keys
 from h2r_bt.registry import register_behaviour
 from h2r_bt.behaviours.base import H2RBehaviour, OutcomeMixin
-from h2r_bt.behaviours.geometry import (deproject, distance_to_segment, patch_depth, project,
-                                        to_camera)
+from h2r_bt.behaviours.geometry import deproject, patch_depth, project, to_camera
 from h2r_bt.behaviours.perception import fresh_view
 
 
@@ -74,25 +73,38 @@ class MonitorDeviation(H2RBehaviour, OutcomeMixin):
         return self.say(f"deviation {deviation * 1000:+.0f} mm")
 
 
+def _box_distance(points: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """Distance of each point (N, 3) to the axis-aligned box [lo, hi] (0 inside)."""
+    below = np.maximum(lo - points, 0.0)
+    above = np.maximum(points - hi, 0.0)
+    return np.linalg.norm(np.maximum(below, above), axis=1)
+
+
 @register_behaviour("MonitorHumanProximity")
 class MonitorHumanProximity(H2RBehaviour, OutcomeMixin):
-    """Abort when a human pixel (body *or* hand segmentation) comes too close to the grasp.
+    """Abort when a human point (body *or* hand segmentation) gets near the gripper's volume.
 
-    Human pixels are lifted to 3-D with their depth (pixels without depth are put at the grasp
-    point's depth, so the check works in the blind zone too). The attempt aborts when any human
-    point is
-
-    - within ``margin`` m of the grasp point, or
-    - ``approach_margin`` m nearer to it than on the approach's first frame (a hand moving in), or
-    - within ``corridor_radius`` m of the gripper's path: the segment from the TCP to
-      ``end_clearance`` m short of the grasp point (something human in the way).
+    Human pixels are lifted to 3-D with their depth (pixels without depth -- holes, the blind
+    zone in the last centimetres -- cannot be placed and are skipped; the slow zone is there so
+    the person can react) and expressed in the TCP frame at the grasp
+    (control's grasp geometry: y = closing axis, z = approach). The volume that must stay free of
+    people is the two fingers with the gap between them (where a finger would be pinched) and
+    the hand body behind them, swept back along the approach axis to where the TCP is now. The
+    attempt aborts when a human point is within ``margin`` m of that volume, or when the closest
+    one came ``approach_margin`` m nearer than on the approach's first frame (a hand moving in).
     """
 
     PARAMS = {
-        "margin": (float, 0.015, "abort when a human point is this close to the grasp (m)"),
-        "approach_margin": (float, 0.03, "abort when a human point came this much closer (m)"),
-        "corridor_radius": (float, 0.04, "abort when a human point is this near the path (m)"),
-        "end_clearance": (float, 0.05, "the path ends this far short of the grasp (m)"),
+        "margin": (float, 0.005, "abort when a human point is this close to the gripper (m); "
+                                 "perception already grows human masks by ~8 mm"),
+        "approach_margin": (float, 0.03, "abort when the closest human point came this much "
+                                         "closer during the approach (m)"),
+        "finger_width": (float, 0.022, "finger pad width, across the closing axis (m)"),
+        "finger_thickness": (float, 0.012, "finger thickness along the closing axis (m)"),
+        "finger_length": (float, 0.054, "finger length along the approach axis (m)"),
+        "hand_width": (float, 0.204, "hand body size along the closing axis (m)"),
+        "hand_depth": (float, 0.064, "hand body size across the closing axis (m)"),
+        "hand_length": (float, 0.06, "hand body size along the approach axis (m)"),
         "stride": (int, 2, "check every n-th mask pixel in each direction"),
         "max_age_s": (float, 0.2, "frames older than this are not checked (s)"),
     }
@@ -105,6 +117,37 @@ class MonitorHumanProximity(H2RBehaviour, OutcomeMixin):
         self.baseline = None
         self.closest = np.inf
 
+    def clearance(self, view, grasp, state) -> tuple[float, str]:
+        """Smallest distance (m) from a human point to the gripper's swept volume, and where."""
+        p = self.params
+        mask = view.human_mask
+        frame = view.frame
+        rows, cols = np.nonzero(mask[::p["stride"], ::p["stride"]])
+        if rows.size == 0:
+            return np.inf, ""
+        rows, cols = rows * p["stride"], cols * p["stride"]
+        T_grasp, open_width = self.motion.grasp_to_tcp(grasp, state)
+        z = frame.depth[rows, cols].astype(float)
+        valid = z > 0  # no depth (blind zone, holes): position unknown, not checked
+        rows, cols, z = rows[valid], cols[valid], z[valid]
+        if rows.size == 0:
+            return np.inf, ""
+        cam = deproject(frame.K, rows.astype(float), cols.astype(float), z)
+        base = cam @ frame.T_base_camera[:3, :3].T + frame.T_base_camera[:3, 3]
+        local = (base - T_grasp[:3, 3]) @ T_grasp[:3, :3]  # into the grasp's TCP frame
+        travel = max(0.0, float(np.linalg.norm(state.T_base_ee[:3, 3] - T_grasp[:3, 3])))
+        fl, hl = p["finger_length"], p["hand_length"]
+        fx, fy = p["finger_width"] / 2, open_width / 2 + p["finger_thickness"]
+        hx, hy = p["hand_depth"] / 2, p["hand_width"] / 2
+        d_fingers = _box_distance(local, np.array([-fx, -fy, -fl - travel]),
+                                  np.array([fx, fy, 0.0]))
+        d_hand = _box_distance(local, np.array([-hx, -hy, -fl - hl - travel]),
+                               np.array([hx, hy, -fl]))
+        i, j = int(np.argmin(d_fingers)), int(np.argmin(d_hand))
+        if d_fingers[i] <= d_hand[j]:
+            return float(d_fingers[i]), "fingers"
+        return float(d_hand[j]), "hand"
+
     def update(self) -> Status:
         p = self.params
         view = fresh_view(self, p["max_age_s"])
@@ -112,39 +155,20 @@ class MonitorHumanProximity(H2RBehaviour, OutcomeMixin):
         if view is None or grasp is None or view.seq == self.last_seq:
             return Status.RUNNING
         self.last_seq = view.seq
-        mask = view.human_mask
-        if mask is None:
+        if view.human_mask is None:
             return self.abort("no human segmentation in this frame")
-        frame = view.frame
-        rows, cols = np.nonzero(mask[::p["stride"], ::p["stride"]])
-        if rows.size == 0:
-            self.baseline = np.inf if self.baseline is None else self.baseline
-            return self.say("no human pixels")
-        rows, cols = rows * p["stride"], cols * p["stride"]
-        target = to_camera(frame.T_base_camera, grasp.position)
-        z = frame.depth[rows, cols].astype(float)
-        z[z <= 0] = target[2]
-        points = deproject(frame.K, rows.astype(float), cols.astype(float), z)
-        nearest = float(np.min(np.linalg.norm(points - target, axis=1)))
+        nearest, part = self.clearance(view, grasp, self.state())
         self.closest = min(self.closest, nearest)
         if self.baseline is None:
             self.baseline = nearest
         if nearest < p["margin"]:
-            return self.abort(f"human {nearest * 1000:.0f} mm from the grasp point "
+            return self.abort(f"human {nearest * 1000:.0f} mm from the gripper's {part} "
                               f"(margin {p['margin'] * 1000:.0f} mm)")
         if np.isfinite(self.baseline) and self.baseline - nearest > p["approach_margin"]:
             return self.abort(f"human moved {(self.baseline - nearest) * 1000:.0f} mm toward "
-                              f"the grasp point (now {nearest * 1000:.0f} mm)")
-        tcp = to_camera(frame.T_base_camera, self.state().T_base_ee[:3, 3])
-        direction = target - tcp
-        length = float(np.linalg.norm(direction))
-        if length > p["end_clearance"]:
-            end = target - direction / length * p["end_clearance"]
-            in_path = float(np.min(distance_to_segment(points, tcp, end)))
-            if in_path < p["corridor_radius"]:
-                return self.abort(f"human in the gripper's path ({in_path * 1000:.0f} mm "
-                                  f"from it)")
-        return self.say(f"nearest human {nearest * 1000:.0f} mm")
+                              f"the gripper's {part} (now {nearest * 1000:.0f} mm)")
+        return self.say("no human pixels" if not np.isfinite(nearest)
+                        else f"nearest human {nearest * 1000:.0f} mm from the {part}")
 
 
 @register_behaviour("RobotFault")

@@ -46,12 +46,45 @@ class _JointMove:
             float(np.max(np.abs(state.dq))) <= self.params.settle_speed
 
 
-class ControlMotion:
-    """Kinematics, PBVS, joint moves, grasp geometry and gripper checks from ``robot.yaml``."""
+def pitch_approach(approach: np.ndarray, closing: np.ndarray, max_down: float) -> np.ndarray:
+    """Turn the approach axis about the closing axis until it points at most ``max_down`` rad
+    below the horizontal (no change when it already does, or when the closing axis is vertical).
 
-    def __init__(self, robot_cfg: dict, dt: float):
+    Turning about the closing axis keeps the finger pads on the same two faces of the object, so
+    the grasp stays the grasp; only the hand comes in flatter, under a hand that holds the object
+    from above instead of through it.
+    """
+    a = np.asarray(approach, dtype=float)
+    c = np.asarray(closing, dtype=float)
+    c = c - np.dot(c, a) * a
+    c /= np.linalg.norm(c)
+    if -a[2] <= np.sin(max_down):
+        return a
+    p = np.cross(c, a)  # a turned by +90 deg about c
+    # a(theta) = a cos(theta) + p sin(theta); want a_z(theta) = -sin(max_down): R cos(theta - phi)
+    A, B, t = float(a[2]), float(p[2]), -float(np.sin(max_down))
+    R = float(np.hypot(A, B))
+    if R < 1e-9 or abs(t) > R:  # the closing axis is (nearly) vertical: pitching cannot help
+        return a
+    phi = float(np.arctan2(B, A))
+    thetas = [phi + np.arccos(t / R), phi - np.arccos(t / R)]
+    theta = min(((th + np.pi) % (2 * np.pi) - np.pi for th in thetas), key=abs)
+    out = a * np.cos(theta) + p * np.sin(theta)
+    return out / np.linalg.norm(out)
+
+
+class ControlMotion:
+    """Kinematics, PBVS, joint moves, grasp geometry and gripper checks from ``robot.yaml``.
+
+    ``max_approach_down_deg`` (executive.yaml ``grasp.max_approach_down_deg``): the grasp's
+    approach axis (the camera's viewing ray) is pitched about the closing axis to at most this
+    far below the horizontal (None: approach along the viewing ray, as the paper).
+    """
+
+    def __init__(self, robot_cfg: dict, dt: float, max_approach_down_deg: Optional[float] = None):
         self.cfg = robot_cfg
         self.dt = float(dt)
+        self.max_down = None if max_approach_down_deg is None else np.radians(max_approach_down_deg)
         self.kin = Kinematics.from_config(robot_cfg)
         self.servo_params = ServoParams.from_config(robot_cfg)
         self.joint_params = JointMoveParams.from_config(robot_cfg)
@@ -73,7 +106,10 @@ class ControlMotion:
         """TCP pose at the grasp and the opening; computed once per grasp object."""
         if self._tcp_cache[0] is grasp:
             return self._tcp_cache[1]
-        spec = GraspSpec(position=np.asarray(grasp.position), approach=grasp.R[:, 2], angle=0.0,
+        approach = grasp.R[:, 2]
+        if self.max_down is not None:
+            approach = pitch_approach(approach, grasp.R[:, 0], self.max_down)
+        spec = GraspSpec(position=np.asarray(grasp.position), approach=approach, angle=0.0,
                          width=float(grasp.width), reference=grasp.R[:, 0])
         tgt = grasp_target(spec, state.T_base_ee, state.q, self.kin.limits, self.grasp_params)
         out = (tgt.T_grasp, tgt.open_width)

@@ -25,8 +25,15 @@ class GatherPerception(H2RBehaviour):
 
     WRITES = (keys.PERCEPTION, keys.ROBOT_STATE)
 
+    def setup(self, **kwargs) -> None:
+        self._last: PerceptionView | None = None
+
     def update(self) -> Status:
         view = from_snapshot(self.perception.snapshot())
+        last = getattr(self, "_last", None)
+        if last is not None and last.seq == view.seq and last.errors == view.errors:
+            view = last  # same frame: keep the object (the tick log records changes only)
+        self._last = view
         self.write(keys.PERCEPTION, view)
         self.write(keys.ROBOT_STATE, self.robot.state())
         self.feedback_message = f"frame {view.seq}"

@@ -1,0 +1,247 @@
+"""The session loop: one tree, one simulated scenario, run to completion, one result.
+
+    from h2r_bt.runner import run_session
+    result = run_session("trees/handover.yaml", "static-pinch", seed=0, lockstep=True)
+    result["outcome"], result["time_to_handover_s"], result["human_contacts"]
+
+Per tick (``executive.yaml`` ``tick_hz``, 100 Hz by default): perception gets the newest camera
+frame (lockstep: processed right here, before the tick; concurrent: the worker threads pick it up
+on their own), the tree ticks once (its first node gathers one consistent perception snapshot),
+then the world advances one tick of physics. The loop ends when the tree finishes or the time
+limit passes. The outcome is what the tree wrote on the blackboard (``outcome``/``reasons``);
+the truth (contacts, clearance, object state, times) comes from the simulator's metrics.
+
+``--set`` overrides are split by prefix (:func:`split_overrides`): ``tree.`` (tree parameters
+or node paths), ``perception.``, ``robot.``, ``executive.``; anything else is a scenario field.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import IO, Iterable, Optional, Union
+
+import py_trees
+from py_trees.common import Status
+
+from h2r_bt import loader
+from h2r_bt.behaviours import keys
+from h2r_bt.behaviours.context import make_context, services_of
+from h2r_bt.behaviours.motion_adapter import ControlMotion
+from h2r_bt.config import load_config
+
+PREFIXES = ("tree", "perception", "robot", "executive")
+
+
+@dataclass
+class Overrides:
+    tree: list = field(default_factory=list)
+    perception: list = field(default_factory=list)
+    robot: list = field(default_factory=list)
+    executive: list = field(default_factory=list)
+    scenario: list = field(default_factory=list)
+
+
+def split_overrides(sets: Iterable[str]) -> Overrides:
+    """``tree.window=3`` -> tree ``window=3``; ``object=tuna`` -> scenario; and so on."""
+    out = Overrides()
+    for text in sets:
+        key = text.partition("=")[0].strip()
+        head, dot, _ = key.partition(".")
+        if dot and head in PREFIXES:
+            getattr(out, head).append(text.strip()[len(head) + 1:])
+        else:
+            out.scenario.append(text)
+    return out
+
+
+class _Pacer:
+    """Keep sim time from running ahead of wall time (concurrent perception needs real time)."""
+
+    def __init__(self, factor: float):
+        self.factor = float(factor)
+        self.wall0 = time.monotonic()
+        self.sim0: Optional[float] = None
+
+    def wait(self, sim_t: float) -> None:
+        if self.factor <= 0:
+            return
+        if self.sim0 is None:
+            self.sim0 = sim_t
+        ahead = (sim_t - self.sim0) / self.factor - (time.monotonic() - self.wall0)
+        if ahead > 0:
+            time.sleep(ahead)
+
+
+class Session:
+    """A tree bound to a fresh simulated world, perception pipeline and controller."""
+
+    def __init__(self, tree: Union[str, Path], scenario: str, seed: int = 0,
+                 sets: Iterable[str] = (), lockstep: bool = False,
+                 log: Optional[Union[str, Path, IO[str]]] = None, render: bool = True,
+                 grasp_predict=None):
+        """``grasp_predict`` replaces GG-CNN's ``predict(depth_300) -> GraspMaps`` (another
+        network); None uses perception.yaml's GG-CNN."""
+        from h2r_bt.executive import Executive
+        from h2r_bt.ticklog import TickLog
+        from perception.build import build_pipeline
+        from sim.scenarios import load_scenario
+        from sim.world import HandoverWorld
+
+        ov = split_overrides(sets)
+        self.tree_path = str(tree)
+        self.seed = int(seed)
+        self.lockstep = bool(lockstep)
+        self.cfg = load_config("executive", ov.executive)
+        # Validate the cheap things first: tree and scenario errors come before any physics.
+        self.desc = loader.load(tree, ov.tree)
+        self.scenario = load_scenario(scenario, ov.scenario)
+        self.robot_cfg = load_config("robot", ov.robot)
+        start_q = list(map(float, self.robot_cfg["named_poses"][self.cfg["start_pose"]]))
+        py_trees.blackboard.Blackboard.clear()
+        self.world = HandoverWorld(self.scenario, seed=self.seed, render=render,
+                                   robot_overrides=ov.robot,
+                                   sim_overrides=[f"robot.initial_q={start_q}"])
+        steps = max(1, int(round(1.0 / (float(self.cfg["tick_hz"]) * self.world.dt))))
+        self.tick_steps = steps
+        self.tick_period = steps * self.world.dt
+        pcfg = load_config("perception", ov.perception)
+        self.pipeline = build_pipeline(pcfg, clock=self.world.clock,
+                                       mode="lockstep" if self.lockstep else "concurrent",
+                                       robot_cfg=self.robot_cfg, predict=grasp_predict)
+        self.motion = ControlMotion(self.robot_cfg, self.tick_period,
+                                    self.cfg["grasp"]["max_approach_down_deg"])
+        self.ctx = make_context(self.world.clock, self.world.robot, self.pipeline, self.motion,
+                                self.tick_period, config={"robot": self.robot_cfg,
+                                                          "perception": pcfg,
+                                                          "executive": self.cfg},
+                                camera=self.world.camera)
+        root = loader.build(self.desc, self.ctx)
+        observers = [TickLog(log)] if log is not None else []
+        self.exe = Executive(root, self.ctx, self.desc, observers)
+        limit = self.cfg["time_limit_s"]
+        self.time_limit = float(limit if limit is not None else self.scenario["time_limit"])
+        self.q_start = self.world.robot.state().q.copy()
+        self.max_joint_displacement = 0.0
+        self.status = Status.INVALID
+        self.timed_out = False
+        self.wall_s = 0.0
+
+    @property
+    def timeline(self):
+        return services_of(self.ctx, "runner").timeline
+
+    def run(self) -> dict:
+        """Tick until the tree finishes or the time limit passes; return :meth:`result`."""
+        import numpy as np
+
+        world, camera, pipe = self.world, self.world.camera, self.pipeline
+        wall0 = time.monotonic()
+        pacer = _Pacer(float(self.cfg["concurrent"]["pace"])) if not self.lockstep else None
+        if not self.lockstep:
+            pipe.start()
+            pipe.feed_from(camera)
+        try:
+            self.exe.setup()
+            last_seq = None
+            while True:
+                if self.lockstep:
+                    frame = camera.latest()
+                    if frame is not None and frame.seq != last_seq:
+                        last_seq = frame.seq
+                        pipe.process(frame)
+                self.status = self.exe.tick()
+                q = world.robot.state().q
+                self.max_joint_displacement = max(self.max_joint_displacement,
+                                                  float(np.max(np.abs(q - self.q_start))))
+                if self.status != Status.RUNNING:
+                    break
+                if world.clock.now() >= self.time_limit:
+                    self.timed_out = True
+                    break
+                world.step(self.tick_steps)
+                if pacer is not None:
+                    pacer.wait(world.clock.now())
+        finally:
+            self.exe.shutdown()
+            world.robot.stop()
+            if not self.lockstep:
+                pipe.stop()
+            self.wall_s = time.monotonic() - wall0
+        return self.result()
+
+    def result(self) -> dict:
+        """The run's summary (the JSON of ``h2r run --json``)."""
+        bb = py_trees.blackboard.Blackboard
+        get = lambda k, d=None: bb.storage.get("/" + k, d)  # noqa: E731
+        outcome = get(keys.OUTCOME)
+        reasons = list(get(keys.REASONS) or [])
+        aborts = list(get(keys.ABORTS) or [])
+        m = self.world.metrics
+        tl = self.timeline
+        if self.exe.errors:
+            outcome = "error"
+            reasons = [f"{e.path} raised in {e.phase}: {e.error}" for e in self.exe.errors[:5]] + reasons
+        elif self.timed_out:
+            moved = tl.first("motion_started") is not None
+            outcome = outcome or ("grasp_fail" if moved else "detection_fail")
+            reasons.append(f"time limit {self.time_limit:g} s reached "
+                           + ("during the handover" if moved else "before any object was taken"))
+        elif outcome is None:
+            outcome = "error"
+            reasons.append(f"the tree finished ({self.status.name}) without writing an outcome")
+        presented = m.object_presentable_at
+        started = tl.first("motion_started")
+        handed = next((e for e in tl.all("outcome") if e["outcome"] == "success"), None)
+
+        def since_presented(event):
+            if event is None or presented is None:
+                return None
+            return round(event["t"] - presented, 4)
+
+        return {
+            "outcome": outcome,
+            "reasons": reasons,
+            "time_to_handover_s": since_presented(handed) if outcome == "success" else None,
+            "initiation_time_s": since_presented(started),
+            "aborts": len(aborts),
+            "abort_reasons": [a["reason"] for a in aborts],
+            "recoveries": int(get(keys.RECOVERIES) or 0),
+            "human_contacts": m.contact_count,
+            "max_contact_force_n": round(m.max_contact_force, 3),
+            "min_clearance_m": round(float(m.min_distance), 4),
+            "tree": self.tree_path,
+            "scenario": self.scenario.name,
+            "seed": self.seed,
+            "mode": "lockstep" if self.lockstep else "concurrent",
+            "sim_time_s": round(self.world.clock.now(), 4),
+            "wall_time_s": round(self.wall_s, 3),
+            "ticks": self.exe.count,
+            "timed_out": self.timed_out,
+            "truth": {
+                "object_state": m.object_state,
+                "object_presentable_at": presented,
+                "arm_moved_at": m.arm_moved_at,
+                "gripper_closed_at": m.gripper_closed_at,
+                "released_at": m.released_at,
+                "max_joint_displacement_rad": round(self.max_joint_displacement, 6),
+            },
+            "events": [{k: (round(v, 4) if isinstance(v, float) and math.isfinite(v) else v)
+                        for k, v in e.items()} for e in tl.events],
+            "node_errors": [e.to_json() for e in self.exe.errors],
+        }
+
+    def close(self) -> None:
+        self.world.close()
+
+
+def run_session(tree: Union[str, Path], scenario: str, seed: int = 0, sets: Iterable[str] = (),
+                lockstep: bool = False, log=None) -> dict:
+    """Build a :class:`Session`, run it, close it, return its result."""
+    session = Session(tree, scenario, seed, sets, lockstep, log)
+    try:
+        return session.run()
+    finally:
+        session.close()

@@ -117,3 +117,17 @@ def test_enforce_and_uniform_scale(kin):
     assert s == pytest.approx(1.0 / 3.0)
     out, s2 = enforce(dq, q, kin.limits, DT, dq_prev=np.zeros(7))
     assert np.all(np.abs(out) <= kin.limits.acceleration * DT + 1e-12)  # rate limited from rest
+
+
+def test_manipulability_gradient_matches_finite_differences(kin, sp):
+    from control.dls import jacobian_derivatives, manipulability_gradient, manipulability_gradient_fd, task_weights
+
+    rng = np.random.default_rng(4)
+    w = task_weights(sp.dls)
+    for _ in range(10):
+        q = kin.random_q(rng, inset=0.1)
+        J = kin.jacobian(q)
+        H_fd = np.stack([(kin.jacobian(q + 1e-6 * e) - kin.jacobian(q - 1e-6 * e)) / 2e-6 for e in np.eye(7)])
+        assert np.max(np.abs(jacobian_derivatives(J) - H_fd)) < 1e-7
+        g, g_fd = manipulability_gradient(J, w), manipulability_gradient_fd(kin.jacobian, q, w)
+        assert np.max(np.abs(g - g_fd)) < 1e-5 * max(1.0, float(np.max(np.abs(g_fd))))

@@ -76,10 +76,16 @@ class RosNode:
         if self._closed:
             return
         self._closed = True
-        self.executor.shutdown(timeout_sec=2.0)
-        self._thread.join(timeout=2.0)
-        self.node.destroy_node()
+        # End the spin loop through the context (the executor's own shutdown() destroys its
+        # guard condition while worker threads may still use it), let callbacks already handed
+        # to the worker pool finish, then tear down.
         rclpy.try_shutdown(context=self.context)
+        self._thread.join(timeout=2.0)
+        pool = getattr(self.executor, "_executor", None)  # MultiThreadedExecutor's thread pool
+        if pool is not None:
+            pool.shutdown(wait=True)
+        self.executor.shutdown(timeout_sec=1.0)
+        self.node.destroy_node()
 
     def __enter__(self) -> "RosNode":
         return self

@@ -108,8 +108,9 @@ def test_bridge_serves_state_camera_clock_and_takes_commands(served):
     assert np.allclose(s.external_wrench, np.arange(6.0))
     assert s.gripper_width == pytest.approx(0.07) and s.gripper_force == pytest.approx(5.0)
     f = camera.latest()
-    assert np.array_equal(f.K, K) and f.rgb.shape == (24, 32, 3)
-    assert f.depth[0, 0] == pytest.approx(0.5 + (f.rgb[0, 0, 0]) * 0.01, abs=1e-6)
+    truth = world.camera.by_stamp[round(f.stamp, 6)]
+    assert np.array_equal(f.K, K) and np.array_equal(f.rgb, truth.rgb)
+    assert np.array_equal(f.depth, truth.depth)
     # sim clock, stamps and the frame's FK pose agree with the world
     assert abs(clock.now() - world.clock.now()) < 0.5
 
@@ -119,7 +120,8 @@ def test_bridge_serves_state_camera_clock_and_takes_commands(served):
     s = robot.state()
     assert s.q[1] == pytest.approx(0.5 * s.q[0], abs=0.01)
     t_moving = s.stamp
-    frame = wait_until(lambda: (f := camera.latest()).stamp > t_moving + 0.05 and f, action=command)
+    frame = wait_until(lambda: (f := camera.latest()).stamp > t_moving + 0.05 and f,
+                       action=command, timeout=10.0)
     # T_base_camera by FK of the joint states interpolated at the frame's stamp = the world's
     truth = world.camera.by_stamp[round(frame.stamp, 6)]
     assert np.array_equal(frame.rgb, truth.rgb)

@@ -6,7 +6,8 @@ MuJoCo sim with the default servo law versus the paper's P-0.6 driver, in the sa
 What is measured:
 - ``step_time_us``: wall time of one ``servo_step`` call (FK + Jacobian, twist shaping, DLS with
   null-space saturation, limits), median and p99 over the periods of several real approaches
-  (kinematic arm), after a warm-up.
+  (kinematic arm), after a warm-up; also the calling thread's CPU time (``thread_cpu_*``), which
+  leaves out preemption by other processes on a shared machine.
 - ``approach_0p4m``: from the home pose the target is 0.4 m along the approach axis (hand z = the
   camera's viewing direction), same orientation: the distance a grasp in the handover area lies
   from home. Time until the servo reports convergence (servo.tolerance) and until within 5 mm,
@@ -49,10 +50,12 @@ def time_within(rollout, tol: float, dt: float) -> float | None:
     return round(float((inside[0] + 1) * dt), 3) if inside.size else None
 
 
-def step_times(kin, cfg, sp, n_runs: int, rng) -> np.ndarray:
-    """Time servo_step along real approaches: random targets around the handover area."""
+def step_times(kin, cfg, sp, n_runs: int, rng) -> tuple[np.ndarray, np.ndarray]:
+    """Time servo_step along real approaches: random targets around the handover area.
+    Returns (wall-clock us, this thread's CPU us): on a shared machine the wall time includes
+    preemption by other processes, the thread CPU time is the controller's own cost."""
     home = named_pose(cfg, "home")
-    out = []
+    out, cpu = [], []
     for _ in range(n_runs):
         T = approach_target(kin, home, rng.uniform(0.2, 0.45))
         T[:3, 3] += rng.uniform(-0.05, 0.05, 3)
@@ -60,15 +63,16 @@ def step_times(kin, cfg, sp, n_runs: int, rng) -> np.ndarray:
         prev = None
         for _ in range(int(6.0 * sp.rate)):
             st = robot.state()
-            t0 = time.perf_counter_ns()
+            c0, t0 = time.thread_time_ns(), time.perf_counter_ns()
             cmd = servo_step(kin, st, T, sp, sp.dt, prev)
             out.append((time.perf_counter_ns() - t0) / 1e3)
+            cpu.append((time.thread_time_ns() - c0) / 1e3)
             if cmd.converged:
                 break
             robot.command_joint_velocity(cmd.dq)
             robot.advance(sp.dt)
             prev = cmd
-    return np.asarray(out)
+    return np.asarray(out), np.asarray(cpu)
 
 
 def approach(kin, cfg, sp, law: str, sim: bool, distance: float) -> dict:
@@ -124,7 +128,7 @@ def main(argv=None) -> int:
     sp = ServoParams.from_config(cfg)
     rng = np.random.default_rng(args.seed)
     step_times(kin, cfg, sp, 1, rng)  # warm-up
-    st = step_times(kin, cfg, sp, args.runs, rng)
+    st, st_cpu = step_times(kin, cfg, sp, args.runs, rng)
 
     result = {
         "machine": {"cpu": platform.processor() or platform.machine(), "cores": os.cpu_count(),
@@ -133,6 +137,8 @@ def main(argv=None) -> int:
         "step_time_us": {"median": round(float(np.median(st)), 1),
                          "p99": round(float(np.percentile(st, 99)), 1),
                          "n": int(st.size),
+                         "thread_cpu_median": round(float(np.median(st_cpu)), 1),
+                         "thread_cpu_p99": round(float(np.percentile(st_cpu, 99)), 1),
                          "budget_fraction_median": round(float(np.median(st)) * 1e-6 * sp.rate, 4)},
         "approach_0p4m": {},
         "joint_moves": {},

@@ -102,3 +102,31 @@ def test_slow_zone_cap_holds_for_both_laws(sp):
 def test_unknown_law_is_reported(sp):
     with pytest.raises(H2RError, match="unknown law"):
         sp.with_law("pid")
+
+
+def test_tracks_a_moving_target(kin, cfg, sp):
+    """Closed loop (the target updated every period, like a tracking tree): the hand follows an
+    object drifting at 3 cm/s, stays inside the slow-zone cap near it, and converges once it stops."""
+    home = named_pose(cfg, "home")
+    T0 = kin.fk(home).copy()
+    T0[:3, 3] += 0.3 * T0[:3, 2]
+    drift = np.array([0.0, 0.03, -0.01])  # m/s
+    robot = KinematicRobot(kin, home)
+    prev, t = None, 0.0
+    for k in range(int(12.0 * sp.rate)):
+        T = T0.copy()
+        T[:3, 3] += drift * min(t, 3.0)
+        st = robot.state()
+        cmd = servo_step(kin, st, T, sp, sp.dt, prev)
+        if t > 3.0 and cmd.converged:
+            break
+        robot.command_joint_velocity(cmd.dq)
+        robot.advance(sp.dt)
+        t += sp.dt
+        v = float(np.linalg.norm(kin.jacobian(robot.q)[:3] @ robot.dq))
+        d = float(np.linalg.norm(T[:3, 3] - kin.fk(robot.q)[:3, 3]))
+        if d <= sp.slow_radius:
+            assert v <= sp.slow_linear_speed * SPEED_TOL
+        assert np.all(np.abs(robot.dq) <= kin.limits.velocity + 1e-9)
+        prev = cmd
+    assert cmd.converged and t < 8.0

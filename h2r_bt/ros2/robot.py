@@ -18,7 +18,8 @@ Out:
 ``T_base_ee`` comes from an injected forward-kinematics callable ``fk(q) -> 4x4``, by default
 :class:`control.kinematics.Kinematics` on ``robot.yaml``. A watchdog turns joint states older
 than ``robot.watchdog.max_age_s`` (wall time since the last one arrived) into
-``state().error.kind == "communication"``.
+``state().error.kind == "communication"`` and, since a velocity controller holds its last
+command, sends zero velocity once (checked every ``robot.watchdog.period_s`` of steady time).
 """
 
 from __future__ import annotations
@@ -29,6 +30,8 @@ from typing import Callable, Optional
 
 import numpy as np
 from geometry_msgs.msg import WrenchStamped
+from rclpy.clock import Clock as RosClock
+from rclpy.clock import ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
@@ -107,8 +110,29 @@ class Ros2Robot:
         self._grip_pub = node.create_publisher(Float64MultiArray,
                                                str(get(rob, "topics.gripper_command")), cmd_qos)
         self._recover = node.create_client(Trigger, str(get(rob, "recover_service")))
+        # The watchdog also acts: a velocity controller holds its last command, so when the
+        # joint states go stale it sends zeros once (steady clock: it runs even if /clock stops).
+        self._watchdog_stopped = False
+        self.watchdog_stops = 0
+        node.create_timer(float(get(rob, "watchdog.period_s")), self._watchdog,
+                          clock=RosClock(clock_type=ClockType.STEADY_TIME))
 
     # --- callbacks (executor threads) --------------------------------------------------------
+
+    def _watchdog(self) -> None:
+        with self._lock:
+            arm_wall = self._arm_wall
+        if arm_wall is None:
+            return
+        age = self._wall() - arm_wall
+        if age > self._max_age and not self._watchdog_stopped:
+            self._watchdog_stopped = True
+            self.watchdog_stops += 1
+            self._node.get_logger().error(f"Ros2Robot watchdog: joint states {age:.3f} s old "
+                                          f"(limit {self._max_age:.3f} s): sending zero velocity")
+            self.stop()
+        elif age <= self._max_age:
+            self._watchdog_stopped = False
 
     def _on_joint_state(self, msg: JointState) -> None:
         stamp = convert.from_time(msg.header.stamp)

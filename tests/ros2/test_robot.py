@@ -1,6 +1,7 @@
 """Ros2Robot over real rclpy topics: state in, commands out, watchdog, recovery service."""
 
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -110,14 +111,18 @@ def test_stale_joint_states_report_communication(cfg, nodes):
     ros, peer = nodes("robot"), nodes("driver")
     robot = Ros2Robot(ros.node, cfg, fk=fake_fk, camera_fk=fake_fk, wall=lambda: wall[0])
     driver = FakeDriver(peer, cfg)
+    wait_until(lambda: robot._vel_pub.get_subscription_count() > 0)
     wait_until(lambda: robot.state().error is None,
                action=lambda: driver.publish_state(1.0, np.zeros(7), np.zeros(7)))
+    time.sleep(0.3)  # let the repeated publications above drain before the clock moves
     max_age = cfg["robot"]["watchdog"]["max_age_s"]
     wall[0] += 0.9 * max_age
     assert robot.state().error is None
     wall[0] += 0.2 * max_age
     err = robot.state().error
     assert err.kind == "communication" and "stale" in err.message
+    # the watchdog has sent zero velocity once (the controller would hold the last command)
+    wait_until(lambda: robot.watchdog_stops == 1 and driver.velocities == [[0.0] * 7])
     wait_until(lambda: robot.state().error is None,
                action=lambda: driver.publish_state(1.1, np.zeros(7), np.zeros(7)))
 

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import json
+import math
 import os
 import sys
 
@@ -47,6 +49,15 @@ def _topics(args: argparse.Namespace, cfg: dict) -> int:
     return 0
 
 
+def _jsonable(value):
+    """numpy scalars/arrays and non-finite floats for json.dumps."""
+    if hasattr(value, "tolist"):
+        return value.tolist()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return str(value)
+
+
 def start_pose_override(cfg: dict) -> list[str]:
     """``sim.yaml`` override starting the world at ``sim.start_pose`` (robot.yaml named pose)."""
     name = get(cfg, "sim.start_pose")
@@ -84,6 +95,10 @@ def _sim(args: argparse.Namespace, cfg: dict) -> int:
             pass
         print(f"h2r ros sim: t={world.clock.now():.2f} s, " +
               ", ".join(f"{k}={v}" for k, v in bridge.counts.items()), file=sys.stderr)
+        # the simulator's truth (contacts, clearance, object state) as JSON on stdout
+        print(json.dumps({"scenario": args.scenario, "seed": args.seed,
+                          "sim_time_s": round(world.clock.now(), 4), "bridge": bridge.counts,
+                          "truth": world.metrics.summary()}, default=_jsonable, indent=2))
     return 0
 
 

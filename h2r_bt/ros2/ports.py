@@ -51,7 +51,7 @@ class Ros2Ports:
         import time
 
         deadline = time.monotonic() + timeout_s
-        checks = {"clock (/clock with use_sim_time)": lambda: self.clock.now() > 0.0,
+        checks = {"the clock (/clock with use_sim_time)": lambda: self.clock.now() > 0.0,
                   "joint states": self.robot.has_state,
                   "a camera frame (colour + depth + camera_info + pose)":
                       lambda: self.camera.latest() is not None}
@@ -60,7 +60,7 @@ class Ros2Ports:
             if not missing:
                 return
             if time.monotonic() > deadline:
-                raise H2RError(f"ROS 2: no {', no '.join(missing)} within {timeout_s:g} s "
+                raise H2RError(f"ROS 2: waited {timeout_s:g} s for {'; '.join(missing)} "
                                "(is `h2r ros sim` or the robot driver running, same ROS_DOMAIN_ID?)")
             time.sleep(0.01)
 

@@ -49,13 +49,33 @@ def damped_pinv(J: np.ndarray, damping: float, threshold: float) -> np.ndarray:
     return _damped_pinv_and_projector(J, damping, threshold)[0]
 
 
-def _damped_pinv_and_projector(J: np.ndarray, damping: float, threshold: float,
-                               rank_tol: float = 1e-6) -> tuple[np.ndarray, np.ndarray]:
-    """(damped pseudo-inverse, exact null-space projector I - V_r V_r^T) from one SVD.
+@dataclass(frozen=True)
+class Decomposition:
+    """One SVD's worth of a (weighted) Jacobian: damped inverse, exact null-space projector,
+    smallest singular value."""
+
+    pinv: np.ndarray
+    N: np.ndarray
+    smin: float
+
+
+def decompose(J: np.ndarray, damping: float, threshold: float, rank_tol: float = 1e-6) -> Decomposition:
+    """Damped pseudo-inverse and exact null-space projector ``I - V_r V_r^T`` from one SVD.
 
     The projector uses the undamped row space, so a null-space motion never leaks into the task
     (a projector built from the damped inverse would, and fight the task near singularities).
     """
+    pinv, N, smin = _damped_pinv_and_projector(J, damping, threshold, rank_tol)
+    return Decomposition(pinv, N, smin)
+
+
+def decompose_task(J: np.ndarray, p: DlsParams) -> Decomposition:
+    """:func:`decompose` of the task-weighted Jacobian (what :func:`resolve` works with)."""
+    return decompose(J * task_weights(p)[:, None], p.damping, p.singular_threshold)
+
+
+def _damped_pinv_and_projector(J: np.ndarray, damping: float, threshold: float,
+                               rank_tol: float = 1e-6) -> tuple[np.ndarray, np.ndarray, float]:
     U, S, Vt = np.linalg.svd(J, full_matrices=True)
     r = S.size
     smin = float(S[-1]) if r else 0.0
@@ -67,7 +87,7 @@ def _damped_pinv_and_projector(J: np.ndarray, damping: float, threshold: float,
     pinv = (Vt[:r].T * inv) @ U[:, :r].T
     Vr = Vt[:r][S > rank_tol]
     N = np.eye(J.shape[1]) - Vr.T @ Vr
-    return pinv, N
+    return pinv, N, smin
 
 
 def task_weights(p: DlsParams) -> np.ndarray:
@@ -153,13 +173,15 @@ def null_space_velocity(q: np.ndarray, limits: JointLimits, p: DlsParams,
 
 
 def resolve(J: np.ndarray, twist: np.ndarray, dq_null: np.ndarray, lo: np.ndarray,
-            hi: np.ndarray, p: DlsParams) -> tuple[np.ndarray, float, int]:
+            hi: np.ndarray, p: DlsParams, full: Optional[Decomposition] = None
+            ) -> tuple[np.ndarray, float, int]:
     """Joint velocities for ``twist`` inside [lo, hi]: (dq, uniform scale, joints saturated).
 
     Candidates: the plain DLS solution, then with the most limiting joint held at its bound and
     the task re-solved by the others, as long as enough joints stay free to realise the whole
     twist (7 joints, 6-D task: at most one). Each candidate is scaled into the bounds; the one
     needing the least slow-down wins. So the TCP slows down along its path, it never bends off it.
+    ``full``: :func:`decompose_task` of J when the caller already has it.
     """
     m, n = J.shape
     w = task_weights(p)
@@ -170,7 +192,10 @@ def resolve(J: np.ndarray, twist: np.ndarray, dq_null: np.ndarray, lo: np.ndarra
     best: Optional[tuple[np.ndarray, float, int]] = None
     for k in range(n - m + 1):
         Jf = Jw[:, free]
-        pinv, N = _damped_pinv_and_projector(Jf, p.damping, p.singular_threshold)
+        if k == 0 and full is not None:
+            pinv, N = full.pinv, full.N
+        else:
+            pinv, N, _ = _damped_pinv_and_projector(Jf, p.damping, p.singular_threshold)
         dq = fixed.copy()
         dq[free] = pinv @ (xw - Jw @ fixed) + N @ dq_null[free]
         s = uniform_scale(dq, lo, hi)

@@ -42,8 +42,8 @@ from typing import Optional
 
 import numpy as np
 
-from control.dls import (DlsParams, manipulability_gradient, null_space_velocity, resolve,
-                         task_weights)
+from control.dls import (DlsParams, decompose_task, manipulability_gradient,
+                         null_space_velocity, resolve, task_weights)
 from control.kinematics import Kinematics
 from control.limits import limit_rate, uniform_scale, velocity_bounds
 from control.poses import named_pose
@@ -184,9 +184,34 @@ def _cap(vec: np.ndarray, limit: float) -> np.ndarray:
     return vec * (limit / n) if n > limit else vec
 
 
+def joint_braking_rate(dq: np.ndarray, accel: np.ndarray) -> float:
+    """How fast (1/s) the arm can slow its current motion uniformly: min_i accel_i / |dq_i|.
+
+    Slowing every joint by the same fraction slows the TCP along its path; the arm can lose the
+    fraction ``rate * dt`` of its speed per period without exceeding any joint's acceleration
+    limit. Near a singularity a slow TCP can need fast joints, and then this is small."""
+    mag = np.abs(dq)
+    moving = mag > 1e-9
+    if not np.any(moving):
+        return math.inf
+    return float(np.min(accel[moving] / mag[moving]))
+
+
+def _decel(rate: float, speed: float) -> float:
+    """Deceleration available at ``speed`` when the joints can shed ``rate`` of it per second
+    (infinite when not moving: nothing to brake yet)."""
+    if speed <= 1e-9 or math.isinf(rate):
+        return math.inf
+    return rate * speed
+
+
 def shape_twist(e_pos: np.ndarray, e_rot: np.ndarray, prev_twist: np.ndarray,
-                p: ServoParams, dt: float) -> np.ndarray:
-    """Desired TCP twist from the pose error: the law, the slow zone, the acceleration limits."""
+                p: ServoParams, dt: float, braking_rate: float = math.inf) -> np.ndarray:
+    """Desired TCP twist from the pose error: the law, the slow zone, the acceleration limits.
+
+    ``braking_rate`` (see :func:`joint_braking_rate`) caps the braking the sqrt law plans on to
+    what the joints can do at their acceleration limits, so the TCP never arrives at the slow
+    zone (or the target) faster than the joints can stop it."""
     v_zone, w_zone = p.zone_speeds
     d = _norm(e_pos)
     th = _norm(e_rot)
@@ -195,7 +220,7 @@ def shape_twist(e_pos: np.ndarray, e_rot: np.ndarray, prev_twist: np.ndarray,
     d_next, in_zone = slow_zone_distance(d, speed_prev, p, dt)
     # Outside the zone the angular speed is capped so that it can brake to the zone's angular
     # cap by the time the TCP enters the zone (at its current speed).
-    alpha = p.brake_fraction * p.max_angular_accel
+    alpha = p.brake_fraction * min(p.max_angular_accel, _decel(braking_rate, _norm(w_prev)))
     t_zone = max(d_next - p.slow_radius, 0.0) / max(speed_prev, 1e-6)
     w_cap = w_zone if in_zone else min(p.max_angular_speed,
                                                      w_zone + alpha * t_zone)
@@ -205,7 +230,7 @@ def shape_twist(e_pos: np.ndarray, e_rot: np.ndarray, prev_twist: np.ndarray,
         if in_zone:
             v = _cap(v, v_zone)
     else:
-        a = p.brake_fraction * p.max_linear_accel
+        a = p.brake_fraction * min(p.max_linear_accel, _decel(braking_rate, speed_prev))
         speed = _speed_profile(d_next, p.max_linear_speed, a, p.final_gain,
                                p.slow_radius, v_zone)
         # Keep the final linear term on the true distance so the last step does not overshoot.
@@ -233,16 +258,19 @@ def servo_step(kin: Kinematics, state: RobotState, target: np.ndarray, params: S
     else:
         dq_prev = np.asarray(state.dq, dtype=float)
         prev_twist = J @ dq_prev
-    twist = shape_twist(e_pos, e_rot, prev_twist, params, dt)
     limits = kin.limits
+    weights = task_weights(params.dls)
+    dec = decompose_task(J, params.dls)
+    # The joint motion that realises the previous twist (its null-space part needs no braking).
+    dq_task_prev = dec.pinv @ (prev_twist * weights)
+    twist = shape_twist(e_pos, e_rot, prev_twist, params, dt,
+                        joint_braking_rate(dq_task_prev, limits.acceleration))
     lo, hi = velocity_bounds(q, limits, dt)
     grad = None
-    if params.dls.manipulability_gain > 0.0:
-        weights = task_weights(params.dls)
-        if np.linalg.svd(J * weights[:, None], compute_uv=False)[-1] < params.dls.manipulability_zone:
-            grad = manipulability_gradient(J, weights)
+    if params.dls.manipulability_gain > 0.0 and dec.smin < params.dls.manipulability_zone:
+        grad = manipulability_gradient(J, weights)
     dq_null = null_space_velocity(q, limits, params.dls, grad)
-    dq, s, saturated = resolve(J, twist, dq_null, lo, hi, params.dls)
+    dq, s, saturated = resolve(J, twist, dq_null, lo, hi, params.dls, dec)
     dq = limit_rate(dq, dq_prev, limits.acceleration, dt)
     s2 = uniform_scale(dq, lo, hi)
     dq = dq * s2

@@ -67,6 +67,7 @@ class Rollout:
     speeds: np.ndarray  # m/s, TCP speed J(q) dq from the measured q, dq after each period
     max_velocity_ratio: float  # max over periods and joints of |dq| / velocity limit (measured)
     min_limit_room: float  # rad, closest any joint came to a position limit
+    max_accel_ratio: float  # max over periods and joints of |change of the command| / (accel limit dt)
     error: Optional[RobotError] = None
     commands: list = field(default_factory=list)
 
@@ -88,11 +89,15 @@ def run_servo(kin: Kinematics, robot, advance: Callable[[float], None], target: 
     cmds = []
     state = robot.state()
     cmd = None
+    accel_ratio = 0.0
+    dq_sent = np.asarray(state.dq, dtype=float)
     while t < t_max:
         cmd = servo_step(kin, state, target, params, dt, prev)
         if cmd.converged or state.error is not None:
             break
         robot.command_joint_velocity(cmd.dq)
+        accel_ratio = max(accel_ratio, float(np.max(np.abs(cmd.dq - dq_sent) / (kin.limits.acceleration * dt))))
+        dq_sent = cmd.dq
         if keep_commands:
             cmds.append(cmd)
         advance(dt)
@@ -115,6 +120,7 @@ def run_servo(kin: Kinematics, robot, advance: Callable[[float], None], target: 
         speeds=np.asarray(speeds),
         max_velocity_ratio=vmax,
         min_limit_room=room,
+        max_accel_ratio=accel_ratio,
         error=state.error,
         commands=cmds,
     )

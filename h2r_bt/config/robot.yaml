@@ -62,7 +62,8 @@ servo:
     cap_margin: 0.05              # the hard cap aims this fraction below both caps, for the
                                   # drift of J(q) dq within a period and the arm's velocity
                                   # tracking lag (sim: up to ~3 % while braking)
-    lookahead: 2.0                # control periods: the zone starts where the TCP will be then
+    lookahead: 4.0                # control periods: the zone starts where the TCP will be then
+                                  # (covers the arm's velocity lag: sim ~20 ms)
   tolerance:
     position: 0.002               # m, converged when both errors are below these
     angle: 0.0175                 # rad (1 deg)

@@ -49,6 +49,7 @@ def test_converges_from_30_random_starts(kin, cfg, sp):
         assert r.position_error <= 0.005 and math.degrees(r.angle_error) <= 2.0
         assert r.max_speed_in(sp.slow_radius) <= sp.slow_linear_speed * SPEED_TOL, f"start {i}"
         assert r.max_velocity_ratio <= 1.0 + 1e-9
+        assert r.max_accel_ratio <= 1.0 + 1e-9  # commands change within the joint accel limits
         assert r.min_limit_room > 0.0
 
 

@@ -59,5 +59,6 @@ def test_pbvs_converges_in_sim_from_30_random_starts(world, kin, cfg):
         assert r.position_error <= 0.005 and math.degrees(r.angle_error) <= 2.0
         assert r.max_speed_in(sp.slow_radius) <= sp.slow_linear_speed, f"start {i}"
         assert r.max_velocity_ratio <= 1.0
+        assert r.max_accel_ratio <= 1.0 + 1e-9  # commands change within the joint accel limits
         assert r.min_limit_room > 0.0
     assert world.robot.state().error is None

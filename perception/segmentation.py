@@ -3,14 +3,14 @@
 - :class:`SkinHandSegmenter` (hand and fingers): a fixed skin-chroma model (an ellipse in
   YCrCb's Cr/Cb plane, Mahalanobis distance) with hysteresis — sure-skin pixels seed, likely-skin
   pixels 8-connected to them join, which recovers the blended colours at finger edges (and
-  highlights, whose washed-out chroma gets a wider radius) — fused
+  specular highlights, matched by a second chroma model for bright pixels) — fused
   with depth: only pixels with a reading nearer than ``max_depth`` count, and pixels next to the
   skin at the same depth (within ``depth_grow_m``) join too.
 - :class:`LayerBodySegmenter` (the person behind and around the object): the depth layer
   behind the handover area (from ``seed_behind_m`` behind the nearest things — the object and
   the hand — but at least ``seed_min_depth``, up to ``seed_max_depth``: torso, head, far arm)
-  is person; a chroma histogram learned from that layer, in this very frame, finds the same
-  clothing and skin nearer to the camera (the arm, the sleeve, the hand) where it connects to the
+  is person; a colour histogram (fine chroma, coarse luma) learned from that layer, in this very
+  frame, finds the same clothing and skin nearer to the camera (the arm, the sleeve, the hand) where it connects to the
   layer in the image. No fixed colours, so it is independent of the skin model.
 - :class:`OnnxSegmenter`: a user-trained network (RefineNet/PSPNet-like) exported to ONNX.
 
@@ -38,12 +38,13 @@ def _sub(frame: Frame, step: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 class Desk:
-    """The robot's desk top in the base frame (``segmentation.desk``): a rectangle at height
-    ``z``; points within ``margin`` of it are desk, never a person (legs seen beyond its edge at
-    the same height still are)."""
+    """Static surfaces in the base frame that are never a person (``segmentation.desk``): the
+    desk top, a rectangle at height ``z`` (legs seen beyond its edge at the same height still
+    count), and the floor plane at ``floor_z``; points within ``margin`` of either."""
 
     def __init__(self, cfg: dict):
         self.z = float(cfg["z"])
+        self.floor_z = float(cfg["floor_z"])
         self.x = tuple(float(v) for v in cfg["x"])
         self.y = tuple(float(v) for v in cfg["y"])
         self.margin = float(cfg["margin"])
@@ -57,6 +58,7 @@ class Desk:
         T = np.asarray(T_base_camera, np.float32)
         m = self.margin
         z = depth * (T[2, 0] * u + T[2, 1] * v + T[2, 2]) + T[2, 3]
+        floor = (np.abs(z - self.floor_z) <= m) & (depth > 0)
         out = np.abs(z - self.z) <= m
         rows, cols = np.nonzero(out)  # x, y only where the height fits (a few pixels)
         if rows.size:
@@ -66,7 +68,7 @@ class Desk:
             inside = ((x >= self.x[0] - m) & (x <= self.x[1] + m)
                       & (y >= self.y[0] - m) & (y <= self.y[1] + m))
             out[rows[~inside], cols[~inside]] = False
-        return out
+        return out | floor
 
 
 def _finish(mask: np.ndarray, depth_sub: np.ndarray, frame: Frame, step: int,
@@ -81,41 +83,54 @@ def _finish(mask: np.ndarray, depth_sub: np.ndarray, frame: Frame, step: int,
     return frozen(full)
 
 
+class ChromaModel:
+    """An ellipse in YCrCb's (Cr, Cb) plane: mean, sigmas and correlation from config."""
+
+    def __init__(self, cfg: dict):
+        self.cr, self.cb = float(cfg["cr_mean"]), float(cfg["cb_mean"])
+        self.scr, self.scb = float(cfg["cr_sigma"]), float(cfg["cb_sigma"])
+        self.rho = float(cfg["cr_cb_corr"])
+
+    def distance2(self, ycc: np.ndarray) -> np.ndarray:
+        """Squared Mahalanobis distance of each pixel's chroma (float32 YCrCb image)."""
+        u = (ycc[..., 1] - self.cr) / self.scr
+        v = (ycc[..., 2] - self.cb) / self.scb
+        return (u * u - 2 * self.rho * u * v + v * v) / (1 - self.rho ** 2)
+
+
 class SkinHandSegmenter:
     """Hands and fingers by skin chroma fused with depth (see module docstring)."""
 
     def __init__(self, cfg: dict, step: int, desk: Desk):
         self.step = int(step)
         self.desk = desk
-        self.cr, self.cb = float(cfg["cr_mean"]), float(cfg["cb_mean"])
-        self.scr, self.scb = float(cfg["cr_sigma"]), float(cfg["cb_sigma"])
-        self.rho = float(cfg["cr_cb_corr"])
+        self.skin = ChromaModel(cfg)
+        hl = cfg["highlight"]
+        self.highlight = ChromaModel(hl)
+        self.highlight_luma = float(hl["min_luma"])
+        self.highlight2 = float(hl["sigma"]) ** 2
         self.strong2 = float(cfg["strong_sigma"]) ** 2
         self.weak2 = float(cfg["weak_sigma"]) ** 2
         self.min_luma = float(cfg["min_luma"])
-        self.highlight_luma = float(cfg["highlight_luma"])
-        self.highlight2 = float(cfg["highlight_sigma"]) ** 2
         self.max_depth = float(cfg["max_depth"])
         self.grow = float(cfg["depth_grow_m"])
         self.min_area = int(cfg["min_area_px"])
         self.margin = float(cfg["margin_m"])
 
-    def skin_distance2(self, rgb: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Squared Mahalanobis distance of each pixel's chroma to skin, and its luma."""
-        ycc = cv2.cvtColor(rgb, cv2.COLOR_RGB2YCrCb).astype(np.float32)
-        u = (ycc[..., 1] - self.cr) / self.scr
-        v = (ycc[..., 2] - self.cb) / self.scb
-        m2 = (u * u - 2 * self.rho * u * v + v * v) / (1 - self.rho ** 2)
-        return m2, ycc[..., 0]
-
     def __call__(self, frame: Frame) -> HumanMask:
         s = self.step
         rgb, depth = _sub(frame, s)
-        m2, luma = self.skin_distance2(rgb)
+        ycc = cv2.cvtColor(rgb, cv2.COLOR_RGB2YCrCb).astype(np.float32)
+        luma = ycc[..., 0]
+        m2 = self.skin.distance2(ycc)
         usable = (depth > 0) & (depth < self.max_depth) & (luma >= self.min_luma)
         usable &= ~self.desk.mask(depth, frame.K, frame.T_base_camera, s)
-        # Highlights wash chroma out toward grey: bright pixels join with a wider radius.
-        weak = usable & ((m2 <= self.weak2) | ((luma >= self.highlight_luma) & (m2 <= self.highlight2)))
+        weak = usable & (m2 <= self.weak2)
+        # Specular highlights on skin wash the chroma out (the red channel clips): bright pixels
+        # get their own chroma model, kept apart from white and yellow objects.
+        bright = usable & (luma >= self.highlight_luma)
+        if bright.any():
+            weak |= bright & (self.highlight.distance2(ycc) <= self.highlight2)
         n, labels, stats, _ = cv2.connectedComponentsWithStats(weak.view(np.uint8), connectivity=8)
         keep = np.bincount(labels[usable & (m2 <= self.strong2)], minlength=n) > 0
         keep[0] = False
@@ -143,6 +158,7 @@ class LayerBodySegmenter:
         self.seed_max = float(cfg["seed_max_depth"])
         self.seed_area = float(cfg["seed_min_area_m2"])
         self.bins = int(cfg["chroma_bins"])
+        self.luma_bins = int(cfg["luma_bins"])
         self.min_share = float(cfg["min_colour_share"])
         self.min_depth = float(cfg["min_depth"])
         self.close = int(cfg["close_px"])
@@ -176,11 +192,11 @@ class LayerBodySegmenter:
         if not seeds.any():
             return HumanMask(frozen(np.zeros(frame.depth.shape, bool)), "layer")
         ycc = cv2.cvtColor(rgb, cv2.COLOR_RGB2YCrCb)
-        hist = cv2.calcHist([ycc], [1, 2], seeds.view(np.uint8), [self.bins, self.bins],
-                            [0, 256, 0, 256])
+        hist = cv2.calcHist([ycc], [0, 1, 2], seeds.view(np.uint8),
+                            [self.luma_bins, self.bins, self.bins], [0, 256, 0, 256, 0, 256])
         share = hist / max(float(hist.sum()), 1.0)
-        q = 256 // self.bins
-        person_colour = share[ycc[..., 1] // q, ycc[..., 2] // q] >= self.min_share
+        ql, q = 256 // self.luma_bins, 256 // self.bins
+        person_colour = share[ycc[..., 0] // ql, ycc[..., 1] // q, ycc[..., 2] // q] >= self.min_share
         candidate = (seeds | (valid & person_colour)).view(np.uint8)
         n, labels = cv2.connectedComponents(candidate, connectivity=8)
         touching = np.bincount(labels[seeds], minlength=n) > 0

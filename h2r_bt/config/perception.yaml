@@ -31,9 +31,9 @@ detection:
 
 segmentation:
   step: 2                    # work on every 2nd pixel; masks are upsampled then grown by margin_m
-  # The robot's desk top in the base frame (the sim's desk: sim.yaml scene.desk); points on it
-  # are never human. Set yours for a real robot.
-  desk: {z: 0.0, x: [-0.25, 0.85], y: [-0.65, 0.65], margin: 0.02}
+  # Static surfaces in the base frame that are never human: the robot's desk top (the sim's desk,
+  # sim.yaml scene.desk) and the floor (sim: desk height 0.75 m below). Set yours for a robot.
+  desk: {z: 0.0, x: [-0.25, 0.85], y: [-0.65, 0.65], floor_z: -0.75, margin: 0.02}
   hand:
     backend: skin            # skin (colour model fused with depth) | onnx (user network)
     # Skin model: an ellipse in YCrCb chroma (Cr, Cb), Mahalanobis distance; strong pixels seed,
@@ -48,8 +48,10 @@ segmentation:
     strong_sigma: 2.5        # Mahalanobis radius of sure skin
     weak_sigma: 3.0          # ... of possible skin (kept only when connected to sure skin)
     min_luma: 40             # darker pixels are not judged (no chroma in shadows)
-    highlight_luma: 225      # brighter pixels (specular highlights) have washed-out chroma ...
-    highlight_sigma: 4.3     # ... and join the hand within this wider radius
+    # Specular highlights on skin (luma >= min_luma): washed-out chroma with its own ellipse,
+    # joining like weak pixels; apart from white (Cr=Cb=128) and yellow objects.
+    highlight: {min_luma: 225, cr_mean: 140.0, cb_mean: 105.0, cr_sigma: 6.0, cb_sigma: 6.0,
+                cr_cb_corr: -0.7, sigma: 3.0}
     max_depth: 1.5           # m, skin beyond this is not the handover partner's hand
     depth_grow_m: 0.02       # also take non-skin pixels within this depth of touching skin (finger edges)
     min_area_px: 30          # at working resolution: smaller skin specks are noise
@@ -63,7 +65,8 @@ segmentation:
     seed_min_depth: 0.3      # m, ... but not nearer than this
     seed_max_depth: 1.5      # m, ... and ends here (regions of at least seed_min_area_m2)
     seed_min_area_m2: 0.001  # about 3 x 3 cm (specks of other things are not a person)
-    chroma_bins: 32          # Cr/Cb histogram of the layer, bins per axis
+    chroma_bins: 32          # colour histogram of the layer: Cr/Cb bins per axis ...
+    luma_bins: 4             # ... and coarse luma bins (shading changes luma, not the thing)
     min_colour_share: 0.002  # a nearer pixel is person-coloured when its bin holds this share
     close_px: 2              # morphological closing of the mask (working resolution)
     margin_m: 0.004          # grow the near part of the mask by this much

@@ -9,29 +9,21 @@ from __future__ import annotations
 import warnings
 from functools import lru_cache
 
-MODES = {  # presentation mode -> scenario overrides on static-pinch
-    "pinch": (),
-    "side-grasp": ("human.mode=side",),
-    "palm": ("human.mode=palm",),
-    "two-hands": ("human.mode=two-hands",),
-    "left": ("human.side=left",),
-    "right": ("human.side=right",),
-}
-NOTHING = {
-    "empty-hand": ("human.mode=empty", "object=none"),
-    "no-human": ("human.present=false",),
-}
+# Every presentation mode and side, with the object each built-in scenario offers.
+MODES = ("static-pinch", "side-grasp", "palm", "two-hands", "side-left", "side-right",
+         "background-person", "wide-object", "tremor")
+NOTHING = ("empty-hand", "no-human")  # nothing may be detected
 
 
-def frames(overrides=(), seed: int = 0, start: float = 0.3, count: int = 1,
+def frames(scenario: str, overrides=(), seed: int = 0, start: float = 0.3, count: int = 1,
            every: float = 1 / 30, noise: bool = True):
-    """``count`` frames from ``start`` s, ``every`` s apart, of static-pinch with overrides."""
+    """``count`` frames from ``start`` s, ``every`` s apart, of a scenario with overrides."""
     from sim.world import HandoverWorld
 
     ov = ["human.arrive.duration=0.1", f"camera.noise={'true' if noise else 'false'}", *overrides]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        world = HandoverWorld("static-pinch", seed, overrides=ov)
+        world = HandoverWorld(scenario, seed, overrides=ov)
     try:
         world.advance(start)
         out = [world.camera.latest()]
@@ -45,6 +37,5 @@ def frames(overrides=(), seed: int = 0, start: float = 0.3, count: int = 1,
 
 @lru_cache(maxsize=None)
 def one(name: str, seed: int = 0, noise: bool = True):
-    """One frame of a named case from MODES or NOTHING (cached for the test session)."""
-    table = {**MODES, **NOTHING}
-    return frames(table[name], seed=seed, noise=noise)[0]
+    """One frame of a built-in scenario (cached for the test session)."""
+    return frames(name, seed=seed, noise=noise)[0]

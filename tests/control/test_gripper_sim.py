@@ -16,7 +16,7 @@ SETTLE = 1.5  # s for the fingers to travel and squeeze
 
 
 def drive_to(world, kin, q_goal, cfg, dt):
-    from test_pbvs_sim import joint_move
+    from control_problems import joint_move
     from control.joint_move import JointMoveParams
 
     return joint_move(world, kin, q_goal, JointMoveParams.from_config(cfg), dt)

@@ -7,14 +7,13 @@ import math
 import numpy as np
 import pytest
 
-from control.grasp import GraspParams, GraspSpec, grasp_target
 from control.pbvs import ServoParams, servo_step, shape_twist
 from control.poses import named_pose
 from control.rollout import KinematicRobot, run_servo
+from control_problems import random_problem
 from h2r_bt.errors import H2RError
 from h2r_bt.ports import RobotState
 
-HANDOVER = np.array([0.55, 0.0, 0.30])
 # Speeds are J(q) dq at the measured state after each period. The controller caps J dq at the
 # state before it, cap_margin below the cap, to absorb J's change within a period: no tolerance.
 SPEED_TOL = 1 + 1e-9
@@ -23,20 +22,6 @@ SPEED_TOL = 1 + 1e-9
 @pytest.fixture(scope="module")
 def sp(cfg):
     return ServoParams.from_config(cfg)
-
-
-def random_problem(kin, cfg, rng):
-    """A start near home and a grasp target on an object in the handover area, as the tree
-    would make it (approach along the camera ray, random grasp angle)."""
-    home = named_pose(cfg, "home")
-    lim = kin.limits
-    q0 = np.clip(home + rng.uniform(-0.25, 0.25, 7), lim.lower + 0.1, lim.upper - 0.1)
-    T_cam = kin.fk(q0, "camera")
-    p = HANDOVER + rng.uniform(-0.08, 0.08, 3)
-    ray = (p - T_cam[:3, 3]) / np.linalg.norm(p - T_cam[:3, 3])
-    spec = GraspSpec(p, ray, rng.uniform(-math.pi, math.pi), 0.05, T_cam[:3, 0])
-    tgt = grasp_target(spec, kin.fk(q0), q0, lim, GraspParams.from_config(cfg))
-    return q0, tgt.T_grasp
 
 
 def test_converges_from_30_random_starts(kin, cfg, sp):

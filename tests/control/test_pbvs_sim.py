@@ -8,13 +8,13 @@ import math
 import numpy as np
 import pytest
 
-from control.joint_move import JointMoveParams, joint_move_step, plan_joint_move
+from control.joint_move import JointMoveParams
 from control.pbvs import ServoParams
 from control.poses import named_pose
 from control.rollout import run_servo
 from sim.world import HandoverWorld
 
-from test_pbvs import random_problem
+from control_problems import joint_move, random_problem
 
 EMPTY_WORLD = ["human.present=false", "object=none", "camera.noise=false"]
 
@@ -24,24 +24,6 @@ def world():
     w = HandoverWorld("static-pinch", seed=0, render=False, overrides=EMPTY_WORLD)
     yield w
     w.close()
-
-
-def joint_move(world, kin, q_goal, jp, dt):
-    """Drive the sim arm to q_goal; return the final joint error (rad) and whether it errored."""
-    robot = world.robot
-    move = plan_joint_move(robot.state().q, q_goal, kin.limits, jp)
-    t, prev = 0.0, None
-    while t < move.duration + 5.0:
-        st = robot.state()
-        assert st.error is None, st.error
-        cmd = joint_move_step(move, st, t, kin.limits, jp, dt, prev)
-        if cmd.done:
-            break
-        robot.command_joint_velocity(cmd.dq)
-        world.advance(dt)
-        t, prev = t + dt, cmd.dq
-    robot.stop()
-    return float(np.max(np.abs(robot.state().q - q_goal)))
 
 
 def test_pbvs_converges_in_sim_from_30_random_starts(world, kin, cfg):

@@ -22,6 +22,7 @@ camera:
   sync:
     tolerance_s: 0.020            # colour/depth stamps closer than this are one frame
     queue: 10                     # unpaired messages kept per stream (oldest dropped)
+  frame_history: 30               # recent frames kept for frame_at(stamp) (remote perception)
   depth_16uc1_scale: 0.001        # m per unit of 16UC1 depth (RealSense: millimetres)
   frame_id: camera_color_optical_frame
   # Where T_base_camera comes from:
@@ -77,11 +78,15 @@ sim:
 
 run:
   wait_for_data_s: 10.0           # `h2r ros run` waits this long (wall) for joint states and a frame
+  # local: the perception workers run inside `h2r ros run`; remote: `h2r ros perceive` runs them
+  # on another machine and the executive reads its results (perception.*_topic)
+  perception: local
   spin_threads: 2                 # executor threads spinning the executive node
 
 perception:
   # `h2r ros perceive`: the perception workers on another machine, fed by the camera topics.
   result_topic: /h2r/perception   # std_msgs/String, JSON of the stamped results
+  masks_topic: /h2r/perception/masks  # sensor_msgs/Image mono8: bit 1 body, 2 hand, 4 target
   grasp_topic: /h2r/grasp         # geometry_msgs/PoseStamped, the selected grasp in the base frame
   qos: {depth: 10, reliability: reliable, durability: volatile}
   rate_hz: 30.0

@@ -52,6 +52,7 @@ class Ros2Camera:
         self._K: Optional[np.ndarray] = None
         self._pending: Optional[tuple[float, Image, Image]] = None
         self._frame: Optional[Frame] = None
+        self._recent: deque[Frame] = deque(maxlen=int(get(cam, "frame_history")))
         self._seq = 0
         self._lock = threading.Lock()
         self.dropped = {"unpaired": 0, "bad_message": 0, "superseded_without_pose": 0}
@@ -161,6 +162,7 @@ class Ros2Camera:
         self._seq += 1
         self._frame = Frame(seq=self._seq, stamp=stamp, rgb=rgb, depth=d, K=self._K.copy(),
                             T_base_camera=np.asarray(T, dtype=float).copy())
+        self._recent.append(self._frame)
 
     def _bad(self, why: str) -> None:
         self.dropped["bad_message"] += 1
@@ -174,3 +176,12 @@ class Ros2Camera:
         with self._lock:
             self._resolve_pending()
             return self._frame
+
+    def frame_at(self, stamp: float, tolerance: float = 1e-6) -> Optional[Frame]:
+        """A recent frame (``camera.frame_history``) captured at ``stamp``, or None."""
+        with self._lock:
+            self._resolve_pending()
+            for frame in reversed(self._recent):
+                if abs(frame.stamp - stamp) <= tolerance:
+                    return frame
+        return None

@@ -34,6 +34,7 @@ def topic_table(cfg: dict) -> list[tuple[str, str, str]]:
         (get(rob, "recover_service"), "std_srvs/srv/Trigger", "error recovery (service)"),
         ("/clock", "rosgraph_msgs/msg/Clock", "sim time from `h2r ros sim` (clock.use_sim_time)"),
         (get(cfg, "perception.result_topic"), "std_msgs/msg/String", "perception results JSON (h2r ros perceive)"),
+        (get(cfg, "perception.masks_topic"), "sensor_msgs/msg/Image", "perception masks mono8: bit 1 body, 2 hand, 4 target"),
         (get(cfg, "perception.grasp_topic"), "geometry_msgs/msg/PoseStamped", "selected grasp, base frame"),
     ]
     return [(str(a), b, c) for a, b, c in rows]
@@ -131,9 +132,10 @@ def _perceive(args: argparse.Namespace, cfg: dict) -> int:
                                   overrides=args.overrides)
         with pipeline:
             pipeline.feed_from(camera)
-            node = PerceptionNode(ros, cfg, pipeline, str(get(cfg, "base_frame")))
-            print(f"h2r ros perceive: publishing on {get(cfg, 'perception.grasp_topic')} and "
-                  f"{get(cfg, 'perception.result_topic')}; Ctrl-C stops", file=sys.stderr, flush=True)
+            node = PerceptionNode(ros, cfg, pipeline)
+            print(f"h2r ros perceive: publishing on {get(cfg, 'perception.result_topic')}, "
+                  f"{get(cfg, 'perception.masks_topic')} and {get(cfg, 'perception.grasp_topic')}; "
+                  "Ctrl-C stops", file=sys.stderr, flush=True)
             try:
                 threading.Event().wait(args.duration)
             except KeyboardInterrupt:

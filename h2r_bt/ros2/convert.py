@@ -116,6 +116,23 @@ def depth_to_image(depth: np.ndarray, stamp: float, frame_id: str = "", encoding
                  is_bigendian=0, step=w * bpp, data=np.ascontiguousarray(data).tobytes())
 
 
+def mask_to_image(bits: np.ndarray, stamp: float, frame_id: str = "") -> Image:
+    """HxW uint8 (bit planes or a 0/1 mask) -> mono8 Image."""
+    bits = np.asarray(bits)
+    if bits.ndim != 2 or bits.dtype != np.uint8:
+        raise ConversionError(f"mask must be HxW uint8, got {bits.shape} {bits.dtype}")
+    h, w = bits.shape
+    return Image(header=header(stamp, frame_id), height=h, width=w, encoding="mono8",
+                 is_bigendian=0, step=w, data=np.ascontiguousarray(bits).tobytes())
+
+
+def image_to_mask(msg: Image) -> np.ndarray:
+    """mono8 Image -> HxW uint8 (a fresh array)."""
+    if msg.encoding != "mono8":
+        raise ConversionError(f"mask image encoding '{msg.encoding}', expected mono8")
+    return _rows(msg, np.uint8, 1).copy()
+
+
 # --- camera info ------------------------------------------------------------------------------
 
 

@@ -3,7 +3,8 @@
 The same pieces as the simulated session (:mod:`h2r_bt.runner`), with the world replaced by the
 ROS 2 ports: the tree file and ``--set`` overrides (``tree.``, ``perception.``, ``robot.``,
 ``executive.`` prefixes, :func:`h2r_bt.runner.split_overrides`), the perception pipeline in
-concurrent mode fed by :class:`~h2r_bt.ros2.camera.Ros2Camera`, the control adapter
+concurrent mode fed by :class:`~h2r_bt.ros2.camera.Ros2Camera` (or, with ``run.perception:
+remote``, the results of ``h2r ros perceive`` on another machine), the control adapter
 (:class:`h2r_bt.behaviours.motion_adapter.ControlMotion`) and the executive. The loop ticks at
 ``executive.yaml tick_hz`` on the ROS clock (sim time with ``--sim-time``), never faster; a tick
 that overruns is not caught up (the next one starts a period after it ends). On exit, for any
@@ -71,7 +72,7 @@ class RosRun:
         pipe = None
         try:
             ports.wait_for_data(float(get(self.ros_cfg, "run.wait_for_data_s")))
-            pipe = self._pipeline_factory(ports.clock, self.robot_cfg, self.perception_cfg)
+            pipe = self._perception(ports)
             motion = ControlMotion(self.robot_cfg, self.tick_period)
             py_trees.blackboard.Blackboard.clear()
             ctx = make_context(ports.clock, ports.robot, pipe, motion, self.tick_period,
@@ -92,6 +93,18 @@ class RosRun:
             time.sleep(0.05)  # let the stop command leave before the node goes
             ports.close()
         return self.result()
+
+    def _perception(self, ports: Ros2Ports) -> Any:
+        """The local pipeline, or the remote node's results (``ros2.yaml run.perception``)."""
+        where = str(get(self.ros_cfg, "run.perception"))
+        if where == "local":
+            return self._pipeline_factory(ports.clock, self.robot_cfg, self.perception_cfg)
+        if where == "remote":
+            from h2r_bt.ros2.perception_remote import Ros2Perception
+
+            return Ros2Perception(ports.ros.node, self.ros_cfg, ports.camera, ports.clock,
+                                  float(self.perception_cfg["pipeline"]["max_age_s"]))
+        raise H2RError(f"ros2.yaml run.perception: '{where}', expected local or remote")
 
     def _loop(self, max_time: Optional[float]) -> None:
         clock = self.ports.clock

@@ -136,3 +136,12 @@ def test_error_text():
     assert convert.text_to_error("communication") == ("communication", "")
     assert convert.text_to_error("libfranka: reflex aborted") == ("libfranka", "reflex aborted")
     assert convert.text_to_error("motion aborted by reflex!") == ("robot", "motion aborted by reflex!")
+
+
+def test_mask_planes_round_trip():
+    bits = np.random.default_rng(3).integers(0, 8, (5, 9), dtype=np.uint8)
+    msg = convert.mask_to_image(bits, 1.25, "cam")
+    assert msg.encoding == "mono8" and convert.from_time(msg.header.stamp) == pytest.approx(1.25)
+    assert np.array_equal(convert.image_to_mask(msg), bits)
+    with pytest.raises(convert.ConversionError):
+        convert.mask_to_image(bits.astype(bool), 0.0)

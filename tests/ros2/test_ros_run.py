@@ -33,3 +33,23 @@ def test_tree_moves_the_sim_arm_over_ros(cfg, sim_world):
     assert np.max(np.abs(q - start)) < 0.02
     assert made["bridge"].counts["velocity_commands"] > 50
     assert not made["crashed"]
+
+
+def test_perception_local_or_remote(cfg):
+    import pytest
+
+    from h2r_bt.errors import H2RError
+    from h2r_bt.ros2.perception_remote import Ros2Perception
+    from h2r_bt.ros2.ports import Ros2Ports
+    from ros2_helpers import fake_fk
+
+    cfg["run"]["perception"] = "remote"
+    run = RosRun(TREE, cfg)
+    with Ros2Ports.open(cfg, fk=fake_fk, camera_fk=fake_fk, name="select_perception") as ports:
+        source = run._perception(ports)
+        assert isinstance(source, Ros2Perception)
+        snap = source.snapshot()
+        assert snap.seq is None and snap.stale and "remote" in snap.reason
+        cfg["run"]["perception"] = "elsewhere"
+        with pytest.raises(H2RError, match="local or remote"):
+            run._perception(ports)

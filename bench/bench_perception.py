@@ -11,6 +11,8 @@ timed), then fed to the concurrent pipeline on the wall clock:
 - ``saturated``: a new frame is always waiting, so every worker runs as fast as it can: its
   throughput (results per second). Goal: every worker >= 30 fps.
 - ``lockstep``: each module alone on one thread, compute time per frame (median, p99).
+- ``quality``: masks and target against the sim's truth over the built-in scenarios: IoU,
+  recall, and recall of human pixels within 5 cm of the object (goal >= 0.99), per method.
 
 The machine's core count and load average are recorded: the numbers are only comparable on an
 idle machine with the same cores.
@@ -132,6 +134,65 @@ def run_lockstep(cfg, frames, repeats: int) -> dict:
             "all_modules_serial_ms": stats_ms(total)}
 
 
+EVAL_SCENARIOS = ("static-pinch", "side-grasp", "palm", "two-hands", "side-left", "side-right",
+                  "background-person", "wide-object", "tremor", "moving-slow")
+
+
+def run_quality(cfg, scenarios, frames_each: int, seed: int) -> dict:
+    """Masks and target against the sim's truth, per method: IoU, recall, and recall of the
+    human pixels within 5 cm of the object (the safety figure, goal >= 0.99)."""
+    from perception.evaluate import human_scores, near_object, object_scores
+
+    pipe = build_pipeline(cfg, clock=ManualClock(), mode="lockstep")
+    rows = {"body": [], "hand": [], "union": []}
+    per_scenario = {}
+    targets = []
+    for name in scenarios:
+        frames = []
+        from sim.world import HandoverWorld
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            world = HandoverWorld(name, seed, overrides=["human.arrive.duration=0.1"])
+        try:
+            world.advance(0.3)
+            for _ in range(frames_each):
+                frames.append(world.camera.latest())
+                world.advance(0.2)
+        finally:
+            world.close()
+        scen = {"body": [], "hand": [], "union": []}
+        for f in frames:
+            snap = pipe.process(f)
+            near = near_object(f)
+            for key, mask in (("body", snap.body_mask), ("hand", snap.hand_mask),
+                              ("union", snap.human_mask)):
+                sc = human_scores(mask, f, near=near)
+                rows[key].append(sc)
+                scen[key].append(sc)
+            t = object_scores(snap.target.mask if snap.target else None, f)
+            t["found"] = snap.target is not None
+            targets.append(t)
+        per_scenario[name] = {k: {"iou": round(float(np.mean([r["iou"] for r in v])), 4),
+                                  "near_recall": round(float(np.min([r["near_recall"] for r in v])), 4)}
+                              for k, v in scen.items()}
+
+    def agg(v):
+        return {"iou_mean": round(float(np.mean([r["iou"] for r in v])), 4),
+                "recall_mean": round(float(np.mean([r["recall"] for r in v])), 4),
+                "precision_mean": round(float(np.mean([r["precision"] for r in v])), 4),
+                "near_recall_mean": round(float(np.mean([r["near_recall"] for r in v])), 4),
+                "near_recall_min": round(float(np.min([r["near_recall"] for r in v])), 4)}
+
+    return {"frames": len(targets), "scenarios": list(scenarios),
+            "methods": {k: agg(v) for k, v in rows.items()},
+            "target": {"found_ratio": round(float(np.mean([t["found"] for t in targets])), 4),
+                       "precision_mean": round(float(np.mean([t["precision"] for t in targets if t["found"]])), 4),
+                       "iou_mean": round(float(np.mean([t["iou"] for t in targets if t["found"]])), 4),
+                       "human_pixels_in_target": int(sum(t["human_overlap"] for t in targets))},
+            "per_scenario_min_near_recall": per_scenario}
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--out", default="bench/results/perception.json")
@@ -143,6 +204,8 @@ def main(argv=None) -> int:
     ap.add_argument("--perception-set", dest="pset", action="append", default=[],
                     help="perception.yaml override (e.g. grasp.weights=FILE)")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--quality-frames", type=int, default=3,
+                    help="frames per scenario for the truth comparison (0: skip)")
     args = ap.parse_args(argv)
 
     cfg = load_perception_config(args.pset)
@@ -160,6 +223,8 @@ def main(argv=None) -> int:
         "camera_rate": run_concurrent(cfg, frames, args.seconds, 1 / 30),
         "saturated": run_concurrent(cfg, frames, args.seconds, 0.0),
     }
+    if args.quality_frames > 0:
+        result["quality"] = run_quality(cfg, EVAL_SCENARIOS, args.quality_frames, args.seed)
     try:
         from perception.build import load_grasp_net
 
@@ -173,6 +238,9 @@ def main(argv=None) -> int:
         "every_worker_30fps": all(v["fps"] >= 30 for v in sat.values()),
         "end_to_end_median_33ms": e2e is not None and e2e <= 33.0,
     }
+    if "quality" in result:
+        result["meets_goals"]["union_near_recall_min_0.99"] = (
+            result["quality"]["methods"]["union"]["near_recall_min"] >= 0.99)
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(result, indent=1))
@@ -180,6 +248,7 @@ def main(argv=None) -> int:
                       "end_to_end_ms": result["camera_rate"]["end_to_end_ms"],
                       "lockstep_compute_ms": {k: v.get("median") for k, v in
                                               result["lockstep"]["compute_ms"].items()},
+                      "quality": result.get("quality", {}).get("methods"),
                       "meets_goals": result["meets_goals"], "load": result["load_average_before"]},
                      indent=1))
     return 0

@@ -50,8 +50,10 @@ class TargetSelector:
             m[box[1]:box[3], box[0]:box[2]]
         d_obj = depth[y0 + box[1]:y0 + box[3], x0 + box[0]:x0 + box[2]][m[box[1]:box[3], box[0]:box[2]]]
         lo, hi = float(d_obj.min()) - self.near, float(d_obj.max()) + self.near
-        ring = dilate(grown, r) & human[by0:by1, bx0:bx1]
-        d = depth[by0:by1, bx0:bx1][ring]
+        # Every 2nd pixel is plenty for "is a hand pixel this near" (and 4x cheaper).
+        ring = dilate(np.ascontiguousarray(grown[::2, ::2]), (r + 1) // 2)
+        ring &= human[by0:by1:2, bx0:bx1:2]
+        d = depth[by0:by1:2, bx0:bx1:2][ring]
         return bool(((d >= lo) & (d <= hi)).any())
 
     def __call__(self, frame: Frame, candidates: Sequence[Candidate], human: np.ndarray,

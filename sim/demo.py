@@ -89,6 +89,35 @@ class ScriptedArm:
         return dq, n + float(np.linalg.norm(axis_angle)) * 0.05
 
 
+def teleport_tcp(world, p_target: np.ndarray, R_target: np.ndarray, iters: int = 400) -> bool:
+    """Put the arm (kinematically, no physics) where the TCP is at ``p_target``/``R_target``:
+    resolved-rate iterations on mj_kinematics. For tests and set-ups; True when converged."""
+    arm = ScriptedArm(world, gain=1.0, max_fraction=1.0)
+    m, d = world.model, world.data
+    qadr = world.robot._arm_qadr
+    for _ in range(iters):
+        dq, err = arm.velocity_toward(p_target, R_target, v_max=1.0)
+        d.qpos[qadr] = np.clip(d.qpos[qadr] + dq * 0.5, world.robot.q_lower, world.robot.q_upper)
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)
+        if err < 1e-4:
+            break
+    world.set_arm_q(d.qpos[qadr].copy())
+    return err < 1e-3
+
+
+def grasp_pose(world, grasp_depth: float = 0.025):
+    """(p, R, approach) of the demo's grasp: the home orientation turned -90 deg about the
+    approach axis, the TCP ``grasp_depth`` inside the object where the approach ray enters."""
+    d = world.data
+    R_home = d.site_xmat[world.robot._tcp].reshape(3, 3).copy()
+    R_grasp = R_home @ rpy_mat([0, 0, -np.pi / 2])
+    approach = R_home[:, 2]
+    T = world.object_pose()
+    half = world.info.object_spec.half_extent_along(approach, T[:3, :3])
+    return T[:3, 3] - approach * max(half - grasp_depth, 0.0), R_grasp, approach
+
+
 def run(scenario: str, out: Path, seed: int, overrides: list[str], duration: float,
         grasp_depth: float = 0.025) -> dict:
     from sim.world import HandoverWorld

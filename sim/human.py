@@ -162,14 +162,16 @@ class Layout:
 
 
 def presentation_layout(h: dict, mode: str, obj: ObjectSpec | None, P: np.ndarray,
-                        toward_person: np.ndarray, object_R: np.ndarray) -> Layout:
-    """Hand pose(s) and object pose for a presentation ``mode`` at point ``P``."""
+                        toward_person: np.ndarray, object_R: np.ndarray, hand: str = "r") -> Layout:
+    """Hand pose(s) and object pose for a presentation ``mode`` at point ``P``, presented with
+    the right (``hand="r"``) or left hand (one-hand modes; the layout is mirrored)."""
     xH = toward_person / np.linalg.norm(toward_person)
-    yH = np.cross(Z, xH)  # the person's right (they face -xH)
+    mirror = 1.0 if hand == "r" else -1.0
+    yH = mirror * np.cross(Z, xH)  # the presenting hand's outer side (the person faces -xH)
     pl, pt = float(h["palm_length"]), float(h["palm_thickness"])
     if obj is None or mode == "empty":
         R = frame_from_axes(-xH, Z)
-        return Layout([HandPose("r", P.copy(), R, "open")], None, None)
+        return Layout([HandPose(hand, P.copy(), R, "open")], None, None)
     ext = lambda u: obj.half_extent_along(u, object_R)  # noqa: E731
     hx, hy, hz = ext(xH), ext(yH), ext(Z)
     if mode == "pinch":
@@ -177,19 +179,19 @@ def presentation_layout(h: dict, mode: str, obj: ObjectSpec | None, P: np.ndarra
         # thumb on its side: the front and most of the top stay visible to the robot.
         R = frame_from_axes(-xH, -Z)
         pos = P + xH * (hx + pl / 2 - 0.012) + Z * (hz + pt / 2 + 0.004)
-        return Layout([HandPose("r", pos, R, "pinch")], P.copy(), object_R)
+        return Layout([HandPose(hand, pos, R, "pinch")], P.copy(), object_R)
     if mode == "side":
         # Palm against the object's side (the person's right), thumb up, fingers forward.
         R = frame_from_axes(-xH, -yH)
         pos = P + yH * (hy + pt / 2 + 0.002) + xH * (pl * 0.25) + Z * (0.2 * hz)
-        return Layout([HandPose("r", pos, R, "side")], P.copy(), object_R)
+        return Layout([HandPose(hand, pos, R, "side")], P.copy(), object_R)
     if mode == "palm":
         R = frame_from_axes(-xH, Z)
         pos = P - Z * (hz + pt / 2 + 0.001) + xH * 0.01
-        return Layout([HandPose("r", pos, R, "palm")], P.copy(), object_R)
+        return Layout([HandPose(hand, pos, R, "palm")], P.copy(), object_R)
     if mode == "two-hands":
         hands = []
-        for side, s in (("r", 1.0), ("l", -1.0)):
+        for side, s in (("r", mirror), ("l", -mirror)):
             R = frame_from_axes(-xH, -s * yH)
             pos = P + s * yH * (hy + pt / 2 + 0.002) + xH * (pl * 0.3) - Z * (0.35 * hz)
             hands.append(HandPose(side, pos, R, "two-hands"))
@@ -299,7 +301,7 @@ class HumanScript:
             n = np.linalg.norm(delta)
             return target if n <= step else self.offset + delta * (step / n)
         if m == "toward-gripper":
-            hand = self.present["r"].pos + self.offset
+            hand = self.layout.hands[0].pos + self.offset
             delta = tcp - hand
             n = float(np.linalg.norm(delta))
             travelled = float(np.linalg.norm(self.offset))

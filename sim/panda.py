@@ -19,6 +19,7 @@ from __future__ import annotations
 import importlib.metadata
 import math
 import re
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -193,11 +194,22 @@ def add_panda(spec: mujoco.MjSpec, robot_cfg: dict, sim_cfg: dict, intr: CameraI
                   pos=[mount["xyz"][0], mount["xyz"][1], mount["xyz"][2] - 0.0135],
                   rgba=[0.1, 0.1, 0.1, 1], contype=0, conaffinity=0, group=1, mass=0)
 
-    # Arm drives: velocity servos, torque limited by the URDF effort.
+    # Arm drives, torque limited by the URDF effort. "intvelocity" (default): the commanded
+    # velocity is integrated into a joint setpoint held by a stiff, critically damped servo, as
+    # the Panda's own joint controller does (zero velocity holds position against a push);
+    # "velocity": a pure velocity servo (a push makes the arm yield at F*lever/gain).
+    drive = str(rs["drive"])
+    if drive not in ("intvelocity", "velocity"):
+        raise H2RError(f"sim.yaml robot.drive must be intvelocity or velocity, not {drive!r}")
     for i, joint_name in enumerate(ARM_JOINTS):
         act = panda.add_actuator(name=ARM_ACTUATORS[i], target=joint_name,
                                  trntype=mujoco.mjtTrn.mjTRN_JOINT)
-        act.set_to_velocity(kv=float(rs["velocity_gain"]))
+        if drive == "intvelocity":
+            act.set_to_intvelocity(kp=float(rs["position_gain"]), kv=float(rs["velocity_gain"]))
+            act.actlimited = mujoco.mjtLimited.mjLIMITED_TRUE
+            act.actrange = list(panda.joint(joint_name).range)
+        else:
+            act.set_to_velocity(kv=float(rs["velocity_gain"]))
         act.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
         effort = _urdf_effort(robot_cfg, joint_name)
         act.forcerange = [-effort, effort]
@@ -205,7 +217,7 @@ def add_panda(spec: mujoco.MjSpec, robot_cfg: dict, sim_cfg: dict, intr: CameraI
     for i, joint_name in enumerate(FINGER_JOINTS):
         act = panda.add_actuator(name=FINGER_ACTUATORS[i], target=joint_name,
                                  trntype=mujoco.mjtTrn.mjTRN_JOINT)
-        act.set_to_position(kp=float(rs["gripper_kp"]), kv=float(rs["gripper_kp"]) * 0.05)
+        act.set_to_position(kp=float(rs["gripper_kp"]), dampratio=1.0)
         act.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
         act.forcerange = [-float(rs["gripper_move_force"]), float(rs["gripper_move_force"])]
         act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
@@ -213,7 +225,9 @@ def add_panda(spec: mujoco.MjSpec, robot_cfg: dict, sim_cfg: dict, intr: CameraI
 
     base = robot_cfg["model"]["base_in_world"]
     frame = spec.worldbody.add_frame(pos=list(base["xyz"]), quat=list(rpy_to_quat(base["rpy"])))
-    spec.attach(panda, frame=frame, prefix="")
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="Attaching a spec with an empty prefix")
+        spec.attach(panda, frame=frame, prefix="")
 
 
 _EFFORT_CACHE: dict = {}

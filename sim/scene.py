@@ -123,7 +123,10 @@ def build_spec(robot_cfg: dict, camera_cfg: dict, sim_cfg: dict, scenario: dict,
         if obj is not None:
             R_obj = R_obj @ rpy_mat(obj.rpy)
         mode = hs["mode"] if obj is not None else "empty"
-        layout = human_mod.presentation_layout(h, mode, obj, P, toward, R_obj)
+        # present with the hand whose shoulder is nearer the presentation point
+        _, _, right = human_mod.stand_frame(stand, floor_z)
+        hand = "l" if np.dot(P[:2] - origin[:2], right[:2]) < -0.05 else "r"  # right-handed by default
+        layout = human_mod.presentation_layout(h, mode, obj, P, toward, R_obj, hand)
     if obj is not None:
         body = world.add_body(name=OBJECT_BODY)
         body.add_freejoint(name=OBJECT_BODY)

@@ -17,6 +17,7 @@ Same scenario + same seed -> the same run, bit for bit.
 
 from __future__ import annotations
 
+import warnings
 from typing import Iterable, Optional, Union
 
 import mujoco
@@ -70,7 +71,10 @@ class HandoverWorld:
         self.catalogue = load_catalogue()
         self.spec, self.info = build_spec(self.robot_cfg, self.camera_cfg, self.sim_cfg, sc,
                                           self.catalogue, self.intrinsics, self._rng_scene)
-        self.model = self.spec.compile()
+        with warnings.catch_warnings():
+            # attaching the URDF spec without a prefix keeps the URDF's names (on purpose)
+            warnings.filterwarnings("ignore", message="Attaching a spec with an empty prefix")
+            self.model = self.spec.compile()
         self.data = mujoco.MjData(self.model)
         m, d = self.model, self.data
         self.dt = float(m.opt.timestep)
@@ -84,6 +88,9 @@ class HandoverWorld:
         q0 = np.asarray(self.start_q(), float)
         d.qpos[self.robot._arm_qadr] = q0
         d.qpos[self.robot._fing_qadr] = float(rs["initial_gripper_width"]) / 2
+        self._arm_actadr = np.array([m.actuator_actadr[a] for a in self.robot._arm_act])
+        if np.all(self._arm_actadr >= 0):
+            d.act[self._arm_actadr] = q0  # intvelocity setpoints start at the start pose
         self.q_start = q0.copy()
         self._weld = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_EQUALITY, WELD_NAME)
         self._obj_body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, OBJECT_BODY)
@@ -365,6 +372,16 @@ class HandoverWorld:
         c, inner = self.info.bin_center, self.info.bin_inner
         return (abs(p[0] - c[0]) < inner[0] / 2 and abs(p[1] - c[1]) < inner[1] / 2
                 and p[2] < c[2] + inner[2] + 0.02)
+
+    def set_arm_q(self, q) -> None:
+        """Teleport the arm (tests, set-ups): joint positions, zero velocity, servo setpoints."""
+        d = self.data
+        q = np.asarray(q, float)
+        d.qpos[self.robot._arm_qadr] = q
+        d.qvel[self.robot._arm_dadr] = 0.0
+        if np.all(self._arm_actadr >= 0):
+            d.act[self._arm_actadr] = q
+        mujoco.mj_forward(self.model, d)
 
     # --- queries ----------------------------------------------------------------------------
     def fingers_blocked(self) -> bool:

@@ -15,9 +15,13 @@ robot:
   initial_q: null
   initial_pose: home
   initial_gripper_width: 0.07     # m
-  # Joint-velocity interface: a stiff velocity servo per joint (torque limited by the URDF's
-  # effort), gravity compensated like the Panda's own controller.
-  velocity_gain: 200.0            # N m s/rad
+  # Joint-velocity interface (torque limited by the URDF's effort, gravity compensated like
+  # the Panda's own controller). drive: intvelocity = the velocity command is integrated into
+  # a setpoint held by a stiff servo (holds position against a push, like the Panda);
+  # velocity = a pure velocity servo of gain velocity_gain (yields to a push).
+  drive: intvelocity
+  position_gain: 40000.0          # N m/rad, setpoint stiffness (intvelocity)
+  velocity_gain: 400.0            # N m s/rad, damping (intvelocity) or gain (velocity)
   joint_armature: 0.1             # kg m^2, reflected rotor inertia (does not change kinematics)
   joint_damping: 0.0
   # Reflexes (franka: joint limits, velocity limits, collision thresholds).
@@ -49,7 +53,7 @@ camera:
 
 scene:
   desk:
-    size: [1.10, 1.30, 0.04]      # m, full extents
+    size: [1.10, 1.24, 0.04]      # m, full extents
     center_xy: [0.30, 0.0]        # top surface at z = 0
     height: 0.75                  # m, floor at z = -height
     color: [0.55, 0.42, 0.30, 1.0]
@@ -98,12 +102,12 @@ human:
   # front: facing -x; left/right: beside the desk, facing the robot's workspace.
   stand:
     front: {xy: [0.98, 0.0], yaw_deg: 180.0}
-    left: {xy: [0.45, 0.78], yaw_deg: -90.0}
-    right: {xy: [0.45, -0.78], yaw_deg: 90.0}
+    left: {xy: [0.50, 0.72], yaw_deg: -90.0}
+    right: {xy: [0.50, -0.72], yaw_deg: 90.0}
   present:
     front: [0.55, 0.0, 0.30]
-    left: [0.52, 0.16, 0.30]
-    right: [0.52, -0.16, 0.30]
+    left: [0.55, 0.11, 0.30]
+    right: [0.55, -0.11, 0.30]
   rest_offset: [0.05, 0.0, -0.60]  # hand rest point relative to the shoulder (torso frame)
   elbow_hint: [0.3, 0.6, -1.0]     # preferred elbow direction (torso frame, +y = outward)
   # Robot-human distance is measured exactly (mj_geomDistance) for geom pairs whose bounding

@@ -87,12 +87,23 @@ def load_scenario(name_or_path: str, overrides: Iterable[str] = ()) -> Scenario:
         raise LocatedError(getattr(user, "location", Location(str(path))), "a scenario must be a mapping")
     errors: list[LocatedError] = []
     merged = _merge(defaults, user, "", errors)
-    raise_if_any(errors)
     for text in overrides:
         apply_override(merged, text)
+        _mark_override(merged, text)
     _validate(merged, defaults, "", errors, Location(f"{path}"))
     raise_if_any(errors)
     return Scenario(path.stem, str(path), _plain(merged))
+
+
+def _mark_override(merged: dict, text: str) -> None:
+    """Errors about an overridden value point at the --set, not at the file."""
+    keys = text.partition("=")[0].strip().split(".")
+    node = merged
+    for key in keys[:-1]:
+        node = node[key]
+    if isinstance(node, yamlpos.MarkedDict):
+        node.value_locations = dict(node.value_locations)
+        node.value_locations[keys[-1]] = Location(f"--set {text}", 1, 1)
 
 
 def _merge(base: dict, over: dict, prefix: str, errors: list) -> dict:

@@ -1,0 +1,3 @@
+description: Person in front offers the spam can lying on the open palm.
+object: spam
+human: {side: front, mode: palm, motion: still}

@@ -1,0 +1,106 @@
+"""The cooperative person: lets go only when both fingers hold and the robot pulls."""
+
+import numpy as np
+import pytest
+
+from sim.demo import ScriptedArm, grasp_pose, teleport_tcp
+
+
+def _grasp(w):
+    p, R, a = grasp_pose(w)
+    assert teleport_tcp(w, p, R)
+    w.robot.gripper(0.0, 0.05, 30.0)
+    w.advance(0.8)
+    return R, a
+
+
+def _pull(w, R, a, seconds=1.0):
+    arm = ScriptedArm(w)
+    target = w.data.site_xpos[w.robot._tcp] - 0.12 * a
+    for _ in range(int(seconds / 0.01)):
+        dq, _ = arm.velocity_toward(target, R, v_max=0.05)
+        w.robot.command_joint_velocity(dq)
+        w.advance(0.01)
+
+
+def _grasp_and_pull(w, pull_s=1.0):
+    R, a = _grasp(w)
+    _pull(w, R, a, pull_s)
+
+
+def test_releases_when_both_fingers_hold_and_the_robot_pulls(make_world):
+    w = make_world("static-pinch")
+    w.advance(1.1)
+    R, a = _grasp(w)
+    # holding without pulling: the person keeps the object
+    assert w.human_holds_object()
+    assert w.metrics.gripper_closed_at is not None
+    _pull(w, R, a, 1.0)
+    assert not w.human_holds_object()
+    assert w.metrics.released_at is not None and w.metrics.released_at > w.metrics.gripper_closed_at
+    assert w.metrics.object_state == "gripper"
+    assert w.robot.error is None
+    assert w.metrics.contact_count == 0
+
+
+def test_does_not_release_to_a_single_finger(make_world):
+    w = make_world("static-pinch")
+    w.advance(1.1)
+    # jam the left finger open and shift the hand 2 cm toward it: only the right finger
+    # reaches the object, however hard it pushes and pulls
+    m = w.model
+    m.jnt_range[m.joint("panda_finger_joint1").id] = [0.0349, 0.035]
+    p, R, a = grasp_pose(w)
+    assert teleport_tcp(w, p + 0.02 * R[:, 1], R)  # the left finger opens along the hand's +y
+    w.robot.gripper(0.0, 0.05, 15.0)
+    left_max = 0.0
+    for _ in range(80):
+        w.advance(0.01)
+        left_max = max(left_max, w.finger_forces[0])
+    assert w.finger_forces[1] > 5.0  # the right finger presses on the object
+    _pull(w, R, a, 1.0)
+    assert left_max == 0.0
+    assert w.human_holds_object()
+    assert w.metrics.released_at is None
+
+
+def test_never_release_scenario_holds_on(make_world):
+    w = make_world("never-release")
+    w.advance(1.1)
+    _grasp_and_pull(w, 0.6)
+    assert w.human_holds_object()
+
+
+def test_object_slip_fault_drops_the_object(make_world):
+    w = make_world("object-slip")
+    w.advance(2.4)
+    assert w.human_holds_object()
+    w.advance(1.5)
+    assert not w.human_holds_object()
+    assert w.metrics.object_state == "dropped"  # fell onto the desk
+
+
+def test_move_after_start_waits_for_the_arm(make_world):
+    w = make_world("move-after-start")
+    w.advance(2.0)
+    p0 = w.object_pose()[:3, 3].copy()
+    assert np.linalg.norm(p0 - w.info.presentation_point) < 0.01  # still: the arm has not moved
+    w.robot.command_joint_velocity([0.05, 0, 0, 0, 0, 0, 0])
+    w.advance(0.3)
+    w.robot.stop()
+    w.advance(2.5)
+    moved = w.object_pose()[:3, 3] - p0
+    off = w.scenario["human"]["motion_params"]["offset"]  # (forward, right, up) of the person
+    assert moved[2] == pytest.approx(off[2], abs=0.01)
+    assert moved[1] == pytest.approx(off[1], abs=0.01)  # facing -x: the person's right is +y
+
+
+def test_tremor_moves_the_object_a_few_millimetres(make_world):
+    w = make_world("tremor")
+    w.advance(1.2)
+    ps = []
+    for _ in range(50):
+        w.advance(0.02)
+        ps.append(w.object_pose()[:3, 3].copy())
+    spread = np.ptp(np.array(ps), axis=0)
+    assert 0.001 < spread.max() < 0.015

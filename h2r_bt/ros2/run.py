@@ -122,8 +122,10 @@ class RosRun:
                 self.timed_out = True
                 return
             next_tick = max(next_tick + self.tick_period, now)
-            while clock.now() < next_tick:
-                time.sleep(0.0005)
+            # sleep toward the next tick in short steps: with sim time the clock moves only as
+            # /clock arrives, so it is re-read rather than trusted to run at wall speed
+            while (remaining := next_tick - clock.now()) > 0:
+                time.sleep(min(remaining, 0.005))
 
     def result(self) -> dict:
         """Outcome and bookkeeping from the blackboard, like ``h2r run`` (no sim truth here)."""

@@ -12,7 +12,10 @@ from __future__ import annotations
 
 from typing import Callable, Iterable, Optional
 
+import time
+
 import cv2
+import numpy as np
 
 from h2r_bt.clock import WallClock
 from h2r_bt.config import load_config
@@ -23,16 +26,48 @@ from perception.target import TargetSelector
 from perception.workers import PerceptionPipeline
 
 
+_FASTEST: dict = {}  # (weights, threads) -> backend name chosen by timing
+
+
 def load_perception_config(overrides: Iterable[str] = ()) -> dict:
     return load_config("perception", overrides)
 
 
 def load_grasp_net(grasp_cfg: dict):
-    """GG-CNN (perception.ggcnn.GraspNet) with the configured weights, backend and threads."""
+    """GG-CNN (perception.ggcnn.GraspNet) with the configured weights, backend and threads.
+
+    ``backend: fastest`` times every backend that matches torch (GraspNet.load checks that) on
+    this machine and keeps the quickest; anything else is passed to ``GraspNet.load``.
+    """
     from perception.ggcnn import GraspNet
 
     gg = load_config("ggcnn", [f"inference.threads={int(grasp_cfg['threads'])}"])
-    return GraspNet.load(weights=grasp_cfg["weights"], backend=grasp_cfg["backend"], cfg=gg)
+    backend = grasp_cfg["backend"]
+    key = (str(grasp_cfg["weights"]), int(grasp_cfg["threads"]))
+    if backend == "fastest" and key in _FASTEST:
+        backend = _FASTEST[key]  # timed once per process
+    if backend != "fastest":
+        return GraspNet.load(weights=grasp_cfg["weights"], backend=backend, cfg=gg)
+    probe = np.random.default_rng(0).uniform(0.35, 0.45, (300, 300)).astype(np.float32)
+    best, best_t = None, float("inf")
+    for name in grasp_cfg["fastest_candidates"]:
+        try:
+            net = GraspNet.load(weights=grasp_cfg["weights"], backend=name, cfg=gg)
+        except (ValueError, ImportError, RuntimeError):  # not available or does not match
+            continue
+        net.predict(probe)
+        times = []
+        for _ in range(int(grasp_cfg["fastest_trials"])):
+            t0 = time.perf_counter()
+            net.predict(probe)
+            times.append(time.perf_counter() - t0)
+        t = float(np.median(times))
+        if t < best_t:
+            best, best_t = net, t
+    if best is None:
+        best = GraspNet.load(weights=grasp_cfg["weights"], backend="torch", cfg=gg)
+    _FASTEST[key] = best.backend_name
+    return best
 
 
 def build_modules(cfg: dict, robot_cfg: Optional[dict] = None,

@@ -94,7 +94,9 @@ grasp:
   min_quality: 0.05          # no grasp below this quality
   surface_window: 2          # px half-window: grasp depth = median of object depth around the pixel
   weights: null              # GG-CNN weights file (null: the shipped ones, see ggcnn.yaml)
-  backend: auto              # GG-CNN backend: auto (fastest matching torch) | onnxruntime | opencv | torch
+  backend: fastest           # GG-CNN backend: fastest (timed here) | auto | onnxruntime | opencv | torch
+  fastest_candidates: [onnxruntime, opencv, torch]   # tried by 'fastest' (each must match torch)
+  fastest_trials: 5          # timed predictions per backend
   threads: 1                 # GG-CNN intra-op threads (layer 1 runs beside it on the other core)
 
 perceive:                    # h2r perceive defaults

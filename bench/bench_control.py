@@ -36,7 +36,6 @@ from control.pbvs import ServoParams, servo_step  # noqa: E402
 from control.poses import check_named_poses, named_pose  # noqa: E402
 from control.rollout import KinematicRobot, run_servo  # noqa: E402
 from h2r_bt.config import load_config  # noqa: E402
-from h2r_bt.ports import RobotState  # noqa: E402
 
 
 def approach_target(kin: Kinematics, q_home: np.ndarray, distance: float) -> np.ndarray:

@@ -32,9 +32,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from control.cfg import number, positive
 from control.kinematics import JointLimits
 from control.se3 import make_pose, unit
-from h2r_bt.config import get
 
 
 @dataclass(frozen=True)
@@ -58,12 +58,12 @@ class GraspParams:
     @classmethod
     def from_config(cls, cfg: dict) -> "GraspParams":
         return cls(
-            depth_offset=float(get(cfg, "grasp.depth_offset")),
-            pregrasp_distance=float(get(cfg, "grasp.pregrasp_distance")),
-            width_margin=float(get(cfg, "gripper.width_margin")),
-            min_open_width=float(get(cfg, "gripper.min_open_width")),
-            max_width=float(get(cfg, "gripper.max_width")),
-            wrist_margin=float(get(cfg, "grasp.wrist_margin")),
+            depth_offset=number(cfg, "grasp.depth_offset"),
+            pregrasp_distance=number(cfg, "grasp.pregrasp_distance", min=0.0),
+            width_margin=number(cfg, "gripper.width_margin", min=0.0),
+            min_open_width=number(cfg, "gripper.min_open_width", min=0.0),
+            max_width=positive(cfg, "gripper.max_width"),
+            wrist_margin=number(cfg, "grasp.wrist_margin", min=0.0),
         )
 
 

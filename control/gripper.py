@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from enum import Enum
 from typing import NamedTuple, Optional
 
-from h2r_bt.config import get
+from control.cfg import positive
 from h2r_bt.ports import RobotState
 
 
@@ -35,8 +35,7 @@ class GripperParams:
 
     @classmethod
     def from_config(cls, cfg: dict) -> "GripperParams":
-        g = get(cfg, "gripper")
-        return cls(**{k: float(g[k]) for k in (
+        return cls(**{k: positive(cfg, f"gripper.{k}") for k in (
             "max_width", "open_speed", "close_speed", "grasp_force", "empty_width",
             "holding_min_force", "holding_min_width")})
 

@@ -32,9 +32,9 @@ from typing import Optional
 
 import numpy as np
 
+from control.cfg import choice, number, positive
 from control.kinematics import JointLimits
 from control.limits import enforce
-from h2r_bt.config import get
 from h2r_bt.errors import H2RError
 from h2r_bt.ports import RobotState
 
@@ -54,12 +54,12 @@ class JointMoveParams:
 
     @classmethod
     def from_config(cls, cfg: dict) -> "JointMoveParams":
-        j = get(cfg, "joint_move")
-        p = cls(str(j["profile"]), float(j["speed_scale"]), float(j["accel_scale"]),
-                float(j["tracking_gain"]), float(j["tolerance"]), float(j["settle_speed"]))
-        if p.profile not in PROFILES:
-            raise H2RError(f"joint_move.profile: unknown '{p.profile}' (known: {', '.join(PROFILES)})")
-        return p
+        return cls(choice(cfg, "joint_move.profile", PROFILES),
+                   number(cfg, "joint_move.speed_scale", min=0.0, max=1.0, strict_min=True),
+                   number(cfg, "joint_move.accel_scale", min=0.0, max=1.0, strict_min=True),
+                   positive(cfg, "joint_move.tracking_gain"),
+                   positive(cfg, "joint_move.tolerance"),
+                   positive(cfg, "joint_move.settle_speed"))
 
 
 @dataclass(frozen=True)

@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from control.cfg import number, numbers
 from h2r_bt.config import get
 from h2r_bt.errors import H2RError
 
@@ -118,7 +119,7 @@ class Kinematics:
         self._frame_ids = {"ee": model.getFrameId(ee_frame), "hand": hand_id, "camera": cam_id}
         acc = np.asarray(acceleration, dtype=float)
         if acc.shape != (self.nq,):
-            raise H2RError(f"joint_limits.acceleration: expected {self.nq} values")
+            raise H2RError(f"joint_limits.acceleration: expected {self.nq} values, one per arm joint")
         self.limits = JointLimits(
             lower=model.lowerPositionLimit.copy(),
             upper=model.upperPositionLimit.copy(),
@@ -138,10 +139,10 @@ class Kinematics:
             ee_frame=str(get(cfg, "model.ee_frame")),
             T_hand_camera=pose_from_xyz_rpy(get(cfg, "camera_mount.T_hand_camera")),
             T_world_base=pose_from_xyz_rpy(get(cfg, "model.base_in_world")),
-            acceleration=get(cfg, "joint_limits.acceleration"),
-            acceleration_scale=float(get(cfg, "joint_limits.acceleration_scale")),
-            velocity_scale=float(get(cfg, "joint_limits.velocity_scale")),
-            position_margin=float(get(cfg, "joint_limits.position_margin")),
+            acceleration=numbers(cfg, "joint_limits.acceleration"),
+            acceleration_scale=number(cfg, "joint_limits.acceleration_scale", min=0.0, max=1.0, strict_min=True),
+            velocity_scale=number(cfg, "joint_limits.velocity_scale", min=0.0, max=1.0, strict_min=True),
+            position_margin=number(cfg, "joint_limits.position_margin", min=0.0),
         )
 
     def _fid(self, frame: str) -> int:

@@ -42,6 +42,7 @@ from typing import Optional
 
 import numpy as np
 
+from control.cfg import where, choice, number, positive
 from control.dls import (DlsParams, decompose_task, manipulability_gradient,
                          null_space_velocity, resolve, task_weights)
 from control.kinematics import Kinematics
@@ -49,7 +50,7 @@ from control.limits import limit_rate, uniform_scale, velocity_bounds
 from control.poses import named_pose
 from control.se3 import pose_error
 from h2r_bt.config import get
-from h2r_bt.errors import H2RError
+from h2r_bt.errors import H2RError, LocatedError
 from h2r_bt.ports import RobotState
 
 LAWS = ("sqrt", "p")
@@ -79,38 +80,41 @@ class ServoParams:
 
     @classmethod
     def from_config(cls, cfg: dict, law: Optional[str] = None) -> "ServoParams":
-        s = get(cfg, "servo")
-        ns = get(cfg, "servo.null_space")
+        """Read robot.yaml ``servo``; bad values are located errors."""
+        n, pos = (lambda k, **kw: number(cfg, "servo." + k, **kw)), (lambda k: positive(cfg, "servo." + k))
         p = cls(
-            rate=float(s["rate"]),
-            law=str(law if law is not None else s["law"]),
-            gain=float(s["gain"]),
-            final_gain=float(s["final_gain"]),
-            max_linear_speed=float(s["max_linear_speed"]),
-            max_angular_speed=float(s["max_angular_speed"]),
-            max_linear_accel=float(s["max_linear_accel"]),
-            max_angular_accel=float(s["max_angular_accel"]),
-            brake_fraction=float(s["brake_fraction"]),
-            slow_radius=float(get(cfg, "servo.slow_zone.radius")),
-            slow_linear_speed=float(get(cfg, "servo.slow_zone.max_linear_speed")),
-            slow_angular_speed=float(get(cfg, "servo.slow_zone.max_angular_speed")),
-            slow_cap_margin=float(get(cfg, "servo.slow_zone.cap_margin")),
-            slow_lookahead=float(get(cfg, "servo.slow_zone.lookahead")),
-            tol_position=float(get(cfg, "servo.tolerance.position")),
-            tol_angle=float(get(cfg, "servo.tolerance.angle")),
+            rate=pos("rate"),
+            law=str(law) if law is not None else choice(cfg, "servo.law", LAWS),
+            gain=pos("gain"),
+            final_gain=pos("final_gain"),
+            max_linear_speed=pos("max_linear_speed"),
+            max_angular_speed=pos("max_angular_speed"),
+            max_linear_accel=pos("max_linear_accel"),
+            max_angular_accel=pos("max_angular_accel"),
+            brake_fraction=number(cfg, "servo.brake_fraction", min=0.0, max=1.0, strict_min=True),
+            slow_radius=n("slow_zone.radius", min=0.0),
+            slow_linear_speed=pos("slow_zone.max_linear_speed"),
+            slow_angular_speed=pos("slow_zone.max_angular_speed"),
+            slow_cap_margin=n("slow_zone.cap_margin", min=0.0, max=0.5),
+            slow_lookahead=n("slow_zone.lookahead", min=0.0),
+            tol_position=pos("tolerance.position"),
+            tol_angle=pos("tolerance.angle"),
             dls=DlsParams(
-                damping=float(get(cfg, "servo.dls.damping")),
-                singular_threshold=float(get(cfg, "servo.dls.singular_threshold")),
-                orientation_weight=float(get(cfg, "servo.dls.orientation_weight")),
-                posture=named_pose(cfg, str(ns["posture"])),
-                posture_gain=float(ns["posture_gain"]),
-                limit_gain=float(ns["limit_gain"]),
-                limit_zone=float(ns["limit_zone"]),
-                null_max_speed=float(ns["max_speed"]),
-                manipulability_gain=float(ns["manipulability_gain"]),
-                manipulability_zone=float(ns["manipulability_zone"]),
+                damping=n("dls.damping", min=0.0),
+                singular_threshold=n("dls.singular_threshold", min=0.0),
+                orientation_weight=pos("dls.orientation_weight"),
+                posture=named_pose(cfg, str(get(cfg, "servo.null_space.posture"))),
+                posture_gain=n("null_space.posture_gain", min=0.0),
+                limit_gain=n("null_space.limit_gain", min=0.0),
+                limit_zone=n("null_space.limit_zone", min=0.0),
+                null_max_speed=n("null_space.max_speed", min=0.0),
+                manipulability_gain=n("null_space.manipulability_gain", min=0.0),
+                manipulability_zone=n("null_space.manipulability_zone", min=0.0),
             ),
         )
+        if p.final_gain / p.rate >= 1.0 or p.gain / p.rate >= 1.0:
+            raise LocatedError(where(cfg, "servo.final_gain"),
+                               "servo gains must stay below the control rate (gain / rate < 1)")
         p.check()
         return p
 

@@ -26,15 +26,20 @@ def mj(cfg):
     return model, data, qadr
 
 
-def mj_pose(model, data, site):
-    sid = model.site(site).id
+def mj_pose(model, data, name):
+    """World pose of a site, or of a body when no site has that name."""
     T = np.eye(4)
-    T[:3, :3] = data.site_xmat[sid].reshape(3, 3)
-    T[:3, 3] = data.site_xpos[sid]
+    try:
+        sid = model.site(name).id
+        T[:3, :3], T[:3, 3] = data.site_xmat[sid].reshape(3, 3), data.site_xpos[sid]
+    except KeyError:
+        bid = model.body(name).id
+        T[:3, :3], T[:3, 3] = data.xmat[bid].reshape(3, 3), data.xpos[bid]
     return T
 
 
-@pytest.mark.parametrize("frame,site", [("ee", sim_panda.TCP_SITE), ("camera", sim_panda.CAMERA_SITE)])
+@pytest.mark.parametrize("frame,site", [("ee", sim_panda.TCP_SITE), ("hand", sim_panda.HAND_BODY),
+                                        ("camera", sim_panda.CAMERA_SITE)])
 def test_fk_matches_mujoco(kin, mj, frame, site):
     model, data, qadr = mj
     rng = np.random.default_rng(0)

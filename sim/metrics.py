@@ -2,8 +2,9 @@
 
 - ``contacts``: every robot-human contact, merged per (robot link, human part) into events
   with start/end time, peak force and count of physics steps;
-- ``object_state``: held_by_human | gripper | dropped | in_bin | free (in the air, e.g.
-  falling into the bin) | none (no object); ``object_state_log`` lists (time, state) changes;
+- ``object_state``: held_by_human | gripper | dropped (on the desk or floor after someone held
+  it) | in_bin | free (in the air, e.g. falling into the bin) | on_desk (lying there, never
+  held: no-human) | none (no object); ``object_state_log`` lists (time, state) changes;
 - ``min_distance``: the smallest distance between any robot geom and any human geom (m; capped
   at sim.yaml ``human.proximity_range`` when they never came closer), and when it happened;
 - ``object_presentable_at``: when the hand first reached the presentation pose holding the object;

@@ -125,6 +125,7 @@ class HandoverWorld:
         self._release_hold = float(hc["release_hold_time"])
         self._release_pull = float(hc["release_pull_force"])
         self._firm_time = 0.0
+        self._ever_held = False
         self._finger_force = np.zeros(2)
         self._finger_net = np.zeros(3)
         self.metrics.set_object_state(0.0, "held_by_human" if self._weld >= 0 else
@@ -347,9 +348,12 @@ class HandoverWorld:
         elif self._in_bin():
             state = "in_bin" if obj_bin or float(np.linalg.norm(d.qvel[m.body_dofadr[self._obj_body]:][:3])) < 0.05 else "free"
         elif obj_env:
-            state = "dropped"
+            # resting on the desk/floor: dropped if anyone ever held it, else it just lies there
+            state = "dropped" if self._ever_held else "on_desk"
         else:
-            state = "free" if met.object_state not in ("dropped",) else "dropped"
+            state = "free" if met.object_state not in ("dropped", "on_desk") else met.object_state
+        if state in ("held_by_human", "gripper"):
+            self._ever_held = True
         met.set_object_state(t, state)
 
     def _measure_distance(self, t: float) -> None:

@@ -78,8 +78,9 @@ class KinematicWorld:
                 self._next_frame += 1 / 30
 
 
-@pytest.fixture
-def served(cfg, nodes):
+@pytest.fixture(params=[("rgb8", "32FC1"), ("bgr8", "16UC1")], ids=["rgb8-32FC1", "bgr8-16UC1"])
+def served(cfg, nodes, request):
+    cfg["sim"]["color_encoding"], cfg["sim"]["depth_encoding"] = request.param
     cfg["sim"]["real_time_factor"] = 0.0
     cfg["clock"]["use_sim_time"] = True
     world = KinematicWorld()
@@ -110,7 +111,7 @@ def test_bridge_serves_state_camera_clock_and_takes_commands(served):
     f = camera.latest()
     truth = world.camera.by_stamp[round(f.stamp, 6)]
     assert np.array_equal(f.K, K) and np.array_equal(f.rgb, truth.rgb)
-    assert np.array_equal(f.depth, truth.depth)
+    assert np.allclose(f.depth, truth.depth, atol=0.0005)        # 16UC1: whole millimetres
     # sim clock, stamps and the frame's FK pose agree with the world
     assert abs(clock.now() - world.clock.now()) < 0.5
 

@@ -147,12 +147,19 @@ def main(argv=None) -> int:
     result["summary"] = {
         "rtf_640x480_rgbd": rf[f"{full_name}_rgbd"]["realtime_factor"],
         "rtf_640x480_rgbd_truth": rf[f"{full_name}_rgbd_truth"]["realtime_factor"],
+        f"rtf_{low_name}_rgbd": rf[f"{low_name}_rgbd"]["realtime_factor"],
         f"rtf_{low_name}_rgbd_truth": rf[f"{low_name}_rgbd_truth"]["realtime_factor"],
         "rtf_physics_only": rf["physics_only"]["realtime_factor"],
         "ms_rgb_640x480": result["render_ms"][full_name]["rgb"]["median"],
         "ms_depth_640x480": result["render_ms"][full_name]["depth"]["median"],
         "ms_rgb_depth_one_render_640x480": result["render_ms"][full_name]["rgb_depth"]["median"],
         "goal_rtf": 3.0,
+        # sim seconds per CPU second of this process (all its threads): what an otherwise idle
+        # machine would reach on one core; the shared machine's load shows in loadavg
+        "rtf_cpu_640x480_rgbd": round(1.0 / rf[f"{full_name}_rgbd"]["cpu_per_sim_s"], 3),
+        "rtf_cpu_640x480_rgbd_truth": round(1.0 / rf[f"{full_name}_rgbd_truth"]["cpu_per_sim_s"], 3),
+        f"rtf_cpu_{low_name}_rgbd": round(1.0 / rf[f"{low_name}_rgbd"]["cpu_per_sim_s"], 3),
+        "loadavg_1min_at_start": round(result["machine"]["loadavg_at_start"][0], 2),
     }
     result["machine"]["loadavg_at_end"] = list(os.getloadavg())
     out = Path(args.out)

@@ -60,6 +60,8 @@ def build_spec(robot_cfg: dict, camera_cfg: dict, sim_cfg: dict, scenario: dict,
     spec.stat.extent = 1.0
     spec.visual.quality.shadowsize = 0
     spec.visual.quality.offsamples = int(cam["msaa_samples"])
+    spec.visual.quality.numslices = int(cam["geom_slices"])
+    spec.visual.quality.numstacks = int(cam["geom_stacks"])
     spec.visual.headlight.ambient = [0.35, 0.35, 0.35]
     spec.visual.headlight.diffuse = [0.4, 0.4, 0.4]
     spec.visual.global_.offwidth = max(int(intr.width), 640)

@@ -49,6 +49,8 @@ camera:
   zfar: 6.0                       # m
   truth: true                     # render the TruthLabel image into Frame.truth
   msaa_samples: 0                 # offscreen multisampling (costly on a CPU renderer)
+  geom_slices: 16                 # tessellation of rendered spheres/capsules/cylinders (the
+  geom_stacks: 8                  #   render cost on a CPU; chord error ~2 % of the radius)
   low_resolution: [160, 120]      # for sweeps: camera.resolution=low in a scenario
 
 scene:

@@ -232,8 +232,9 @@ class PerceptionPipeline:
             self.workers[name].run_one(frame.seq, frame.stamp, frame)
         with self._lock:
             ready = self._complete if self._complete and self._complete.frame is frame else None
-        if ready is not None:
-            self.workers[LAYER2].run_one(frame.seq, frame.stamp, ready)
+        if ready is None:
+            raise RuntimeError(f"layer 1 did not complete frame {frame.seq}")
+        self.workers[LAYER2].run_one(frame.seq, frame.stamp, ready)
         return self.snapshot()
 
     def _start_layer1(self, frame: Frame) -> None:
@@ -244,6 +245,7 @@ class PerceptionPipeline:
     # -- results ------------------------------------------------------------------------------
     def _register(self, frame: Frame) -> None:
         with self._lock:
+            self._bundles.pop(frame.seq, None)  # re-insert: the dict keeps arrival order
             self._bundles[frame.seq] = {"_frame": frame}
             self._prune()
 
@@ -281,9 +283,10 @@ class PerceptionPipeline:
                 listener(snap)
 
     def _prune(self) -> None:
-        if len(self._bundles) > self.history:
-            for seq in sorted(self._bundles)[: len(self._bundles) - self.history]:
-                del self._bundles[seq]
+        """Forget the oldest-arrived frames beyond ``history`` (not the smallest seqs: a new
+        simulated world restarts its frame count)."""
+        while len(self._bundles) > self.history:
+            del self._bundles[next(iter(self._bundles))]
 
     # -- output -------------------------------------------------------------------------------
     def snapshot(self, now: Optional[float] = None) -> PerceptionSnapshot:

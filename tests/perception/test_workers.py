@@ -171,3 +171,16 @@ def test_lockstep_follows_the_frames_even_when_seqs_restart():
     snap = pipe.process(again)
     assert snap.frame is again and snap.seq == 1
     assert {s.seq for s in snap.slots.values()} == {1}
+
+
+def test_lockstep_never_returns_an_older_frame_after_many_worlds():
+    """Regression: frames of a new world (smaller seqs) must not be pruned on arrival."""
+    modules, _ = fake_modules()
+    clock = ManualClock()
+    pipe = PerceptionPipeline(modules, clock, max_age_s=0.2, history=3, mode="lockstep")
+    base = next(frames(1, clock))
+    for world in range(3):
+        for seq in (40, 7, 11, 16, 20, 25, 29):
+            f = dataclasses.replace(base, seq=seq + world)
+            snap = pipe.process(f)
+            assert snap.frame is f

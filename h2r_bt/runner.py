@@ -99,11 +99,11 @@ class Session:
         self.desc = loader.load(tree, ov.tree)
         self.scenario = load_scenario(scenario, ov.scenario)
         self.robot_cfg = load_config("robot", ov.robot)
-        start_q = list(map(float, self.robot_cfg["named_poses"][self.cfg["start_pose"]]))
         py_trees.blackboard.Blackboard.clear()
         self.world = HandoverWorld(self.scenario, seed=self.seed, render=render,
                                    robot_overrides=ov.robot,
-                                   sim_overrides=[f"robot.initial_q={start_q}"])
+                                   sim_overrides=["robot.initial_q=null",
+                                                  f"robot.initial_pose={self.cfg['start_pose']}"])
         steps = max(1, int(round(1.0 / (float(self.cfg["tick_hz"]) * self.world.dt))))
         self.tick_steps = steps
         self.tick_period = steps * self.world.dt
@@ -125,6 +125,7 @@ class Session:
         self.time_limit = float(limit if limit is not None else self.scenario["time_limit"])
         self.q_start = self.world.robot.state().q.copy()
         self.max_joint_displacement = 0.0
+        self.trace: list = []  # per tick: (sim time, max |dq| rad/s, newest frame stamp or None)
         self.status = Status.INVALID
         self.timed_out = False
         self.wall_s = 0.0
@@ -153,9 +154,12 @@ class Session:
                         last_seq = frame.seq
                         pipe.process(frame)
                 self.status = self.exe.tick()
-                q = world.robot.state().q
+                state = world.robot.state()
                 self.max_joint_displacement = max(self.max_joint_displacement,
-                                                  float(np.max(np.abs(q - self.q_start))))
+                                                  float(np.max(np.abs(state.q - self.q_start))))
+                newest = camera.latest()
+                self.trace.append((state.stamp, float(np.max(np.abs(state.dq))),
+                                   None if newest is None else newest.stamp))
                 if self.status != Status.RUNNING:
                     break
                 if world.clock.now() >= self.time_limit:
@@ -222,6 +226,8 @@ class Session:
             "timed_out": self.timed_out,
             "truth": {
                 "object_state": m.object_state,
+                "object_state_log": [list(x) for x in m.object_state_log],
+                "min_clearance_at": m.min_distance_at,
                 "object_presentable_at": presented,
                 "arm_moved_at": m.arm_moved_at,
                 "gripper_closed_at": m.gripper_closed_at,

@@ -11,10 +11,13 @@ params:
   slow_speed: 0.05            # m/s, speed cap inside the slow zone
   stale_after_s: 0.1          # s, stop the arm when the newest frame is older than this
   deviation_m: 0.05           # m, abort when the object is this far from where it should be
-  human_margin_m: 0.005       # m, abort when a human point is this close to the gripper's
+  human_margin_m: 0.002       # m, abort when a human point is this close to the gripper's
                               #    swept volume (fingers, the gap between them, the hand);
                               #    perception's masks are already grown by ~8 mm
   human_approach_m: 0.03      # m, ... or came this much closer to it during the approach
+  grasp_clearance_m: 0.015    # m, only choose grasps at least this far from any human point
+                              #    (more than human_margin_m, so a chosen grasp is not aborted
+                              #    at once when the view changes a little)
   max_aborts: 3               # aborted attempts before giving up (grasp fail)
   max_recoveries: 2           # recoveries before giving up (safety stop)
 blackboard:
@@ -65,7 +68,8 @@ root:
                   - type: SelectGrasp
                     name: SelectGrasp
                     params: {window: $window, max_position_dev: $outlier_m,
-                             max_spread: $still_m, timeout_s: $detection_timeout_s}
+                             max_spread: $still_m, min_clearance: $grasp_clearance_m,
+                             timeout_s: $detection_timeout_s}
                   - type: parallel
                     name: Approach
                     params: {policy: SuccessOnOne}   # the servo succeeds; a monitor fails it

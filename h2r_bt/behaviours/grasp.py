@@ -9,6 +9,7 @@ from h2r_bt.behaviours import keys
 from h2r_bt.registry import register_behaviour
 from h2r_bt.behaviours.base import H2RBehaviour, OutcomeMixin
 from h2r_bt.behaviours.grasp_window import filter_window
+from h2r_bt.behaviours.monitors import gripper_volume, human_clearance
 from h2r_bt.behaviours.perception import fresh_view
 
 
@@ -22,6 +23,9 @@ class SelectGrasp(H2RBehaviour, OutcomeMixin):
     remain their mean becomes ``grasp`` and the node succeeds, otherwise a new window starts.
     ``max_spread`` (m) also starts a new window while the kept frames spread farther than that
     from their mean: the arm does not set off toward an object that is still being brought in.
+    A mean grasp whose gripper volume (fingers, the gap between them, the hand, swept from the
+    TCP) comes within ``min_clearance`` m of a human point in the newest frame is not taken
+    either (the same check as MonitorHumanProximity; negative: off).
     Fails with ``detection_fail`` when no window is accepted within ``timeout_s``.
     """
 
@@ -31,15 +35,18 @@ class SelectGrasp(H2RBehaviour, OutcomeMixin):
         "max_quaternion_dev": (float, 0.2, "drop a frame whose quaternion deviates this much"),
         "min_kept": (int, 3, "fewer frames left than this: start a new window"),
         "max_spread": (float, 0.02, "new window while kept frames spread more than this (m)"),
+        "min_clearance": (float, 0.015, "reject a grasp whose gripper volume is nearer a "
+                                        "person than this (m); negative: off"),
         "timeout_s": (float, 30.0, "detection fail when no window is accepted in time (s)"),
         "max_age_s": (float, 0.2, "frames older than this do not count (s)"),
     }
 
-    READS = (keys.PERCEPTION,)
+    READS = (keys.PERCEPTION, keys.ROBOT_STATE)
     WRITES = (keys.GRASP, keys.GRASP_FROZEN, keys.OUTCOME, keys.REASONS)
 
     def start(self) -> None:
         self.t0 = self.now()
+        self.volume = gripper_volume(self.ctx)
         self.window: list = []
         self.last_seq = None
         self.rejected = 0
@@ -54,6 +61,16 @@ class SelectGrasp(H2RBehaviour, OutcomeMixin):
                 result = filter_window(self.window, p["max_position_dev"],
                                        p["max_quaternion_dev"], p["min_kept"], p["max_spread"])
                 self.window = []
+                if result.grasp is not None and p["min_clearance"] >= 0 \
+                        and view.human_mask is not None:
+                    state = self.state()
+                    T_grasp, width = self.motion.grasp_to_tcp(result.grasp, state)
+                    clearance, part = human_clearance(view, T_grasp, width, state.T_base_ee,
+                                                      self.volume)
+                    if clearance < p["min_clearance"]:
+                        result = type(result)(None, result.kept, result.dropped,
+                                              f"grasp {clearance * 1000:.0f} mm from a person "
+                                              f"(the gripper's {part})")
                 if result.grasp is not None:
                     self.write(keys.GRASP, result.grasp)
                     self.write(keys.GRASP_FROZEN, False)

@@ -37,6 +37,8 @@ class OpenGripper(H2RBehaviour):
         width = self.robot.state().gripper_width
         if abs(width - self.target) <= self.params["tolerance"]:
             self.feedback_message = f"open ({width * 1000:.0f} mm)"
+            self.timeline.add(self.now(), "gripper_opened", width=round(float(width), 4),
+                              by=self.name)
             return Status.SUCCESS
         if self.now() - self.t0 > self.params["timeout_s"]:
             self.feedback_message = f"gripper stuck at {width * 1000:.0f} mm"

@@ -80,31 +80,67 @@ def _box_distance(points: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndar
     return np.linalg.norm(np.maximum(below, above), axis=1)
 
 
+def human_clearance(view, T_grasp: np.ndarray, open_width: float, T_base_ee: np.ndarray,
+                    volume: dict, stride: int = 2) -> tuple[float, str]:
+    """Smallest distance (m) from a human point to the gripper's swept volume, and which part.
+
+    Human pixels (body or hand mask) with depth are lifted to 3-D and expressed in the TCP
+    frame at the grasp (y = closing axis, z = approach). The volume: the two fingers with the gap
+    between them (``volume``: finger_width, finger_thickness, finger_length) and the hand body
+    behind them (hand_width, hand_depth, hand_length), swept back along the approach axis to
+    where the TCP is now. Pixels without depth (holes, the blind zone) cannot be placed and are
+    skipped. inf when no human point is seen.
+    """
+    mask = view.human_mask
+    frame = view.frame
+    rows, cols = np.nonzero(mask[::stride, ::stride])
+    rows, cols = rows * stride, cols * stride
+    z = frame.depth[rows, cols].astype(float)
+    valid = z > 0
+    rows, cols, z = rows[valid], cols[valid], z[valid]
+    if rows.size == 0:
+        return np.inf, ""
+    cam = deproject(frame.K, rows.astype(float), cols.astype(float), z)
+    base = cam @ frame.T_base_camera[:3, :3].T + frame.T_base_camera[:3, 3]
+    local = (base - T_grasp[:3, 3]) @ T_grasp[:3, :3]  # into the grasp's TCP frame
+    travel = float(np.linalg.norm(T_base_ee[:3, 3] - T_grasp[:3, 3]))
+    fl, hl = volume["finger_length"], volume["hand_length"]
+    fx, fy = volume["finger_width"] / 2, open_width / 2 + volume["finger_thickness"]
+    hx, hy = volume["hand_depth"] / 2, volume["hand_width"] / 2
+    d_fingers = _box_distance(local, np.array([-fx, -fy, -fl - travel]), np.array([fx, fy, 0.0]))
+    d_hand = _box_distance(local, np.array([-hx, -hy, -fl - hl - travel]), np.array([hx, hy, -fl]))
+    i, j = int(np.argmin(d_fingers)), int(np.argmin(d_hand))
+    if d_fingers[i] <= d_hand[j]:
+        return float(d_fingers[i]), "fingers"
+    return float(d_hand[j]), "hand"
+
+
+def gripper_volume(ctx) -> dict:
+    """The gripper's size for the clearance checks: executive.yaml ``gripper_volume``."""
+    from h2r_bt.config import load_config
+
+    cfg = ctx.config.get("executive") if ctx is not None else None
+    return dict((cfg or load_config("executive"))["gripper_volume"])
+
+
 @register_behaviour("MonitorHumanProximity")
 class MonitorHumanProximity(H2RBehaviour, OutcomeMixin):
     """Abort when a human point (body *or* hand segmentation) gets near the gripper's volume.
 
-    Human pixels are lifted to 3-D with their depth (pixels without depth -- holes, the blind
-    zone in the last centimetres -- cannot be placed and are skipped; the slow zone is there so
-    the person can react) and expressed in the TCP frame at the grasp
-    (control's grasp geometry: y = closing axis, z = approach). The volume that must stay free of
-    people is the two fingers with the gap between them (where a finger would be pinched) and
-    the hand body behind them, swept back along the approach axis to where the TCP is now. The
-    attempt aborts when a human point is within ``margin`` m of that volume, or when the closest
-    one came ``approach_margin`` m nearer than on the approach's first frame (a hand moving in).
+    The volume that must stay free of people (:func:`human_clearance`): the two fingers with
+    the gap between them (where a finger would be pinched) and the hand body behind them, at the
+    grasp and swept back along the approach axis to where the TCP is now (sizes in
+    executive.yaml ``gripper_volume``). The attempt aborts when a human point is within
+    ``margin`` m of it, or when the closest one came ``approach_margin`` m nearer than on the
+    approach's first frame (a hand moving in). Pixels without depth (the blind zone in the last
+    centimetres) are not placed; the slow zone is there so the person can react.
     """
 
     PARAMS = {
-        "margin": (float, 0.005, "abort when a human point is this close to the gripper (m); "
+        "margin": (float, 0.002, "abort when a human point is this close to the gripper (m); "
                                  "perception already grows human masks by ~8 mm"),
         "approach_margin": (float, 0.03, "abort when the closest human point came this much "
                                          "closer during the approach (m)"),
-        "finger_width": (float, 0.022, "finger pad width, across the closing axis (m)"),
-        "finger_thickness": (float, 0.012, "finger thickness along the closing axis (m)"),
-        "finger_length": (float, 0.054, "finger length along the approach axis (m)"),
-        "hand_width": (float, 0.204, "hand body size along the closing axis (m)"),
-        "hand_depth": (float, 0.064, "hand body size across the closing axis (m)"),
-        "hand_length": (float, 0.06, "hand body size along the approach axis (m)"),
         "stride": (int, 2, "check every n-th mask pixel in each direction"),
         "max_age_s": (float, 0.2, "frames older than this are not checked (s)"),
     }
@@ -116,37 +152,12 @@ class MonitorHumanProximity(H2RBehaviour, OutcomeMixin):
         self.last_seq = None
         self.baseline = None
         self.closest = np.inf
+        self.volume = gripper_volume(self.ctx)
 
     def clearance(self, view, grasp, state) -> tuple[float, str]:
-        """Smallest distance (m) from a human point to the gripper's swept volume, and where."""
-        p = self.params
-        mask = view.human_mask
-        frame = view.frame
-        rows, cols = np.nonzero(mask[::p["stride"], ::p["stride"]])
-        if rows.size == 0:
-            return np.inf, ""
-        rows, cols = rows * p["stride"], cols * p["stride"]
         T_grasp, open_width = self.motion.grasp_to_tcp(grasp, state)
-        z = frame.depth[rows, cols].astype(float)
-        valid = z > 0  # no depth (blind zone, holes): position unknown, not checked
-        rows, cols, z = rows[valid], cols[valid], z[valid]
-        if rows.size == 0:
-            return np.inf, ""
-        cam = deproject(frame.K, rows.astype(float), cols.astype(float), z)
-        base = cam @ frame.T_base_camera[:3, :3].T + frame.T_base_camera[:3, 3]
-        local = (base - T_grasp[:3, 3]) @ T_grasp[:3, :3]  # into the grasp's TCP frame
-        travel = max(0.0, float(np.linalg.norm(state.T_base_ee[:3, 3] - T_grasp[:3, 3])))
-        fl, hl = p["finger_length"], p["hand_length"]
-        fx, fy = p["finger_width"] / 2, open_width / 2 + p["finger_thickness"]
-        hx, hy = p["hand_depth"] / 2, p["hand_width"] / 2
-        d_fingers = _box_distance(local, np.array([-fx, -fy, -fl - travel]),
-                                  np.array([fx, fy, 0.0]))
-        d_hand = _box_distance(local, np.array([-hx, -hy, -fl - hl - travel]),
-                               np.array([hx, hy, -fl]))
-        i, j = int(np.argmin(d_fingers)), int(np.argmin(d_hand))
-        if d_fingers[i] <= d_hand[j]:
-            return float(d_fingers[i]), "fingers"
-        return float(d_hand[j]), "hand"
+        return human_clearance(view, T_grasp, open_width, state.T_base_ee, self.volume,
+                               self.params["stride"])
 
     def update(self) -> Status:
         p = self.params

@@ -59,12 +59,13 @@ class MoveToNamedPose(_Commanding):
         if self.plan is None:
             if error <= self.params["tolerance"]:
                 self.feedback_message = f"at {self.params['pose']}"
-                return Status.SUCCESS
+                return Status.SUCCESS  # already there: no motion, no event
             self.plan = self.motion.plan_joint_move(state, self.q_goal, t,
                                                         self.params["speed_scale"])
         if self.plan.done(t, state) and error <= self.params["tolerance"]:
             self.robot.stop()
             self.feedback_message = f"at {self.params['pose']}"
+            self.timeline.add(t, "at_pose", pose=self.params["pose"], by=self.name)
             return Status.SUCCESS
         if t - self.t0 > self.params["timeout_s"]:
             self.feedback_message = f"move to {self.params['pose']} timed out ({error:.3f} rad off)"
@@ -80,19 +81,25 @@ def servo_params(params: dict) -> dict:
 
 @register_behaviour("ServoToGrasp")
 class ServoToGrasp(_Commanding):
-    """Position-based visual servoing of the TCP to the grasp target, slowing near the object.
+    """Position-based visual servoing of the TCP to the grasp, slowing near the object.
 
-    Reads ``grasp`` every tick (the closed-loop tracker may move it) and converts it to a TCP
-    pose with the control package's grasp geometry. Within ``slow_zone`` m of the target the
-    speed is capped at ``slow_speed`` m/s so the person can react. Succeeds when the TCP is
-    within ``position_tolerance`` m and ``angle_tolerance`` rad; fails after ``timeout_s``.
-    Writes its progress to ``approach`` for the monitors.
+    Reads ``grasp`` every tick (the closed-loop tracker may move it) and turns it into a TCP pose
+    with the control package's grasp geometry; the fingers open to the grasp's width plus
+    margin. With ``pregrasp`` > 0 the TCP first servos to a pre-grasp pose that far back along
+    the approach axis (turning the hand on the way), then moves straight in along the axis, so
+    the fingers arrive aligned. Within ``slow_zone`` m of the grasp the speed is capped at
+    ``slow_speed`` m/s so the person can react. Succeeds when the TCP is within
+    ``position_tolerance`` m and ``angle_tolerance`` rad of the grasp; fails after ``timeout_s``.
+    Writes its progress to ``approach`` (distance to the grasp, not to the pre-grasp).
     """
 
     PARAMS = {
+        "pregrasp": (float, 0.10, "pre-grasp stand-off along the approach axis (m); 0 = none"),
+        "pregrasp_tolerance": (float, 0.01, "go in once this close to the pre-grasp (m)"),
+        "pregrasp_angle_tolerance": (float, 0.05, "... and this well aligned (rad)"),
         "slow_zone": (float, 0.07, "slow down within this distance of the grasp (m)"),
         "slow_speed": (float, 0.05, "speed cap inside the slow zone (m/s)"),
-        "position_tolerance": (float, 0.005, "at the grasp within this distance (m)"),
+        "position_tolerance": (float, 0.004, "at the grasp within this distance (m)"),
         "angle_tolerance": (float, 0.035, "and within this angle (rad)"),
         "timeout_s": (float, 20.0, "fail if not at the grasp after this long (s)"),
     }
@@ -103,28 +110,47 @@ class ServoToGrasp(_Commanding):
     def start(self) -> None:
         self.t0 = self.now()
         self.motion.reset_servo()
+        self.phase = "pregrasp" if self.params["pregrasp"] > 0 else "grasp"
+        self.opened_for = None
 
     def update(self) -> Status:
+        p = self.params
         grasp = self.read(keys.GRASP)
         if grasp is None:
             self.feedback_message = "no grasp on the blackboard"
             return Status.FAILURE
         state = self.state()
-        T_target, _width = self.motion.grasp_to_tcp(grasp, state)
-        dq, info = self.motion.servo(state, T_target, self.tick_period,
-                                         servo_params(self.params))
+        T_grasp, width = self.motion.grasp_to_tcp(grasp, state)
+        if self.opened_for is None or abs(width - self.opened_for) > 0.005:
+            limits = self.motion.gripper_limits()
+            self.robot.gripper(width, limits["speed"], 0.0)
+            self.opened_for = width
+        to_grasp = float(np.linalg.norm(T_grasp[:3, 3] - state.T_base_ee[:3, 3]))
+        if self.phase == "pregrasp":
+            T_pre = T_grasp.copy()
+            T_pre[:3, 3] -= p["pregrasp"] * T_grasp[:3, 2]
+            dq, info = self.motion.servo(state, T_pre, self.tick_period, {"slow_zone": 0.0})
+            if info["distance"] <= p["pregrasp_tolerance"] and \
+                    info["angle"] <= p["pregrasp_angle_tolerance"]:
+                self.phase = "grasp"
+                self.timeline.add(self.now(), "pregrasp_reached")
+        if self.phase == "grasp":
+            dq, info = self.motion.servo(state, T_grasp, self.tick_period, servo_params(p))
         distance, angle = float(info["distance"]), float(info["angle"])
-        self.write(keys.APPROACH, {"distance": distance, "angle": angle, "T_target": T_target})
-        if distance <= self.params["position_tolerance"] and angle <= self.params["angle_tolerance"]:
+        self.write(keys.APPROACH, {"distance": to_grasp, "angle": angle, "phase": self.phase,
+                                   "T_target": T_grasp})
+        if self.phase == "grasp" and distance <= p["position_tolerance"] \
+                and angle <= p["angle_tolerance"]:
             self.robot.stop()
             self.timeline.add(self.now(), "grasp_reached", distance=round(distance, 4))
             self.feedback_message = f"at the grasp ({distance * 1000:.1f} mm)"
             return Status.SUCCESS
-        if self.now() - self.t0 > self.params["timeout_s"]:
-            self.feedback_message = f"servo timed out {distance * 1000:.0f} mm from the grasp"
+        if self.now() - self.t0 > p["timeout_s"]:
+            self.feedback_message = f"servo timed out {to_grasp * 1000:.0f} mm from the grasp"
             return Status.FAILURE
         self.send(dq)
-        return self.say(f"{distance * 1000:.0f} mm, {np.degrees(angle):.1f} deg to go")
+        return self.say(f"{self.phase}: {distance * 1000:.0f} mm, {np.degrees(angle):.1f} deg "
+                        f"to go ({to_grasp * 1000:.0f} mm to the grasp)")
 
 
 @register_behaviour("RetreatFromGrasp")

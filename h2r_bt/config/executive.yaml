@@ -17,6 +17,15 @@ grasp:
   # Pitch it about the closing axis to at most this far below the horizontal (null: as the
   # paper, along the ray). The finger pads stay on the same two faces of the object.
   max_approach_down_deg: 35.0
+gripper_volume:
+  # The Franka hand as boxes for the human-clearance checks (MonitorHumanProximity, SelectGrasp):
+  # two fingers with the gap between them, and the hand body behind them (m).
+  finger_width: 0.022        # pad width, across the closing axis
+  finger_thickness: 0.012    # along the closing axis, outside the opening
+  finger_length: 0.054       # along the approach axis, back from the TCP
+  hand_width: 0.204          # along the closing axis
+  hand_depth: 0.064          # across the closing axis
+  hand_length: 0.06          # along the approach axis, behind the fingers
 time_limit_s: null           # s of sim time; null: the scenario's time_limit
 # --set prefixes understood by `h2r run` (anything else is a scenario field, e.g. object=tuna):
 #   tree.NAME=V         tree parameter (the tree file's params:) or node path (Node.Child.param)

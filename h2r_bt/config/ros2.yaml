@@ -34,6 +34,8 @@ camera:
     topic: /h2r/camera_pose
     qos: {depth: 20, reliability: reliable, durability: volatile}
     tolerance_s: 0.050            # a pose this far from the frame's stamp at most
+    wait_s: 0.030                 # wall s a frame waits for the joint state after its stamp;
+                                  # then the nearest one within tolerance_s is taken
     history: 200                  # stamped poses / joint states kept for the lookup
 
 robot:
@@ -50,7 +52,7 @@ robot:
   recover_service: /h2r/recover                                  # std_srvs/Trigger
   recover_timeout_s: 5.0
   qos:
-    joint_states: {depth: 50, reliability: reliable, durability: volatile}
+    joint_states: {depth: 10, reliability: reliable, durability: volatile}
     error: {depth: 1, reliability: reliable, durability: transient_local}
     external_wrench: {depth: 10, reliability: best_effort, durability: volatile}
     command: {depth: 1, reliability: reliable, durability: volatile}

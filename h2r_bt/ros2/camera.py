@@ -9,7 +9,10 @@ at its stamp from the pose source:
 
 - a callable ``pose_source(stamp) -> 4x4 | None`` (e.g. forward kinematics of the joint state
   at that stamp, :meth:`h2r_bt.ros2.robot.Ros2Robot.camera_pose_source`); None means "not yet",
-  the pair waits and is retried on the next message or :meth:`Ros2Camera.latest` call;
+  the pair waits and is retried on the next message or :meth:`Ros2Camera.latest` call. A
+  source may carry ``.fallback(stamp) -> 4x4 | None`` (the nearest pose within tolerance): after
+  ``camera.pose.wait_s`` of waiting the camera takes that, so a lagging joint-state stream
+  delays frames by a bounded time instead of starving them;
 - or ``camera.pose.source: topic``: PoseStamped T_base_camera on ``camera.pose.topic``, the one
   nearest to the frame's stamp within ``camera.pose.tolerance_s``.
 
@@ -20,6 +23,7 @@ Only the newest frame is kept (perception workers drop frames they cannot keep u
 from __future__ import annotations
 
 import threading
+import time
 from collections import deque
 from typing import Callable, Optional
 
@@ -50,12 +54,14 @@ class Ros2Camera:
         self._colors: deque[Image] = deque(maxlen=queue)
         self._depths: deque[Image] = deque(maxlen=queue)
         self._K: Optional[np.ndarray] = None
-        self._pending: Optional[tuple[float, Image, Image]] = None
+        self._pending: Optional[tuple[float, Image, Image, float]] = None  # + wall time paired
+        self._wait = float(get(cam, "pose.wait_s"))
         self._frame: Optional[Frame] = None
         self._recent: deque[Frame] = deque(maxlen=int(get(cam, "frame_history")))
         self._seq = 0
         self._lock = threading.Lock()
         self.dropped = {"unpaired": 0, "bad_message": 0, "superseded_without_pose": 0}
+        self.pose_fallbacks = 0
 
         source = str(get(cam, "pose.source"))
         if pose_source is not None:
@@ -132,20 +138,26 @@ class Ros2Camera:
                     self._colors.popleft()
                 for _ in range(di + 1):
                     self._depths.popleft()
+                self._resolve_pending()  # the older pair's pose may have come meanwhile
                 if self._pending is not None:
                     self.dropped["superseded_without_pose"] += 1
-                self._pending = (tc, color, depth)
+                self._pending = (tc, color, depth, time.monotonic())
                 self._resolve_pending()
                 return
 
     def _resolve_pending(self) -> None:
         if self._pending is None or self._K is None:
             return
-        stamp, color, depth = self._pending
+        stamp, color, depth, paired_at = self._pending
         if self._frame is not None and stamp <= self._frame.stamp:
             self._pending = None
             return
         T = self._pose_source(stamp)
+        fallback = getattr(self._pose_source, "fallback", None)
+        if T is None and fallback is not None and time.monotonic() - paired_at > self._wait:
+            T = fallback(stamp)
+            if T is not None:
+                self.pose_fallbacks += 1
         if T is None:
             return
         self._pending = None

@@ -71,3 +71,16 @@ class StampedHistory:
             v0 = np.asarray(self._values[i - 1], dtype=float)
             v1 = np.asarray(self._values[i], dtype=float)
             return (1.0 - a) * v0 + a * v1
+
+    def extrapolate(self, stamp: float, tolerance: float) -> Optional[np.ndarray]:
+        """Arrays at a ``stamp`` up to ``tolerance`` newer than the newest sample, continued
+        linearly from the last two samples (exact at constant velocity); None otherwise."""
+        with self._lock:
+            if len(self._stamps) < 2 or not (0.0 <= stamp - self._stamps[-1] <= tolerance):
+                return None
+            t0, t1 = self._stamps[-2], self._stamps[-1]
+            v0 = np.asarray(self._values[-2], dtype=float)
+            v1 = np.asarray(self._values[-1], dtype=float)
+        if t1 <= t0:
+            return v1.copy()
+        return v1 + (v1 - v0) * ((stamp - t1) / (t1 - t0))

@@ -46,6 +46,27 @@ from h2r_bt.ros2.node import qos
 FK = Callable[[np.ndarray], np.ndarray]
 
 
+def _pose_source(history: StampedHistory, tolerance: float,
+                 camera_fk: FK) -> Callable[[float], Optional[np.ndarray]]:
+    """``stamp -> T_base_camera`` by FK of the joint positions interpolated at ``stamp`` (None
+    while no joint state at or after it arrived), with ``.fallback(stamp)`` for a frame that
+    waited long enough: the joint positions continued from the last two joint states when the
+    stamp is newer than all (within ``tolerance``), else the nearest within ``tolerance``."""
+
+    def pose_at(stamp: float) -> Optional[np.ndarray]:
+        q = history.interpolate(stamp, tolerance)
+        return None if q is None else np.asarray(camera_fk(q), dtype=float)
+
+    def nearest(stamp: float) -> Optional[np.ndarray]:
+        q = history.extrapolate(stamp, tolerance)
+        if q is None:
+            q = history.nearest(stamp, tolerance)
+        return None if q is None else np.asarray(camera_fk(q), dtype=float)
+
+    pose_at.fallback = nearest
+    return pose_at
+
+
 class _LockedKinematics:
     """control.kinematics.Kinematics behind a lock (a Kinematics owns one pinocchio Data)."""
 
@@ -252,13 +273,10 @@ class Ros2Robot:
 
     def camera_pose_source(self) -> Callable[[float], Optional[np.ndarray]]:
         """``stamp -> T_base_camera`` from the arm joint positions at ``stamp`` (interpolated
-        between received joint states); None until a joint state at or after ``stamp`` arrived."""
+        between received joint states); None until a joint state at or after ``stamp`` arrived.
+        Its ``.fallback(stamp)`` is the FK of the nearest joint state within tolerance."""
 
-        def pose_at(stamp: float) -> Optional[np.ndarray]:
-            q = self._q_history.interpolate(stamp, self._pose_tolerance)
-            return None if q is None else np.asarray(self._camera_fk(q), dtype=float)
-
-        return pose_at
+        return _pose_source(self._q_history, self._pose_tolerance, self._camera_fk)
 
 
 class JointStatePose:
@@ -274,6 +292,8 @@ class JointStatePose:
         self._camera_fk = camera_fk
         self._history = StampedHistory(int(get(pose, "history")))
         self._tolerance = float(get(pose, "tolerance_s"))
+        self._source = _pose_source(self._history, self._tolerance, self._camera_fk)
+        self.fallback = self._source.fallback
         topics = get(rob, "topics.joint_states")
         js_qos = qos(get(rob, "qos.joint_states"))
         for topic in [topics] if isinstance(topics, str) else topics:
@@ -285,5 +305,4 @@ class JointStatePose:
             self._history.add(convert.from_time(msg.header.stamp), q)
 
     def __call__(self, stamp: float) -> Optional[np.ndarray]:
-        q = self._history.interpolate(stamp, self._tolerance)
-        return None if q is None else np.asarray(self._camera_fk(q), dtype=float)
+        return self._source(stamp)

@@ -128,3 +128,25 @@ def test_pose_from_topic(cfg, nodes):
 
     frame = wait_until(camera.latest, action=send)
     assert np.allclose(frame.T_base_camera, T)
+
+
+def test_frame_takes_the_fallback_pose_after_waiting(cfg, nodes):
+    """A lagging joint-state stream delays a frame by camera.pose.wait_s, never starves it."""
+    ros, peer = nodes("cam"), nodes("pub")
+    T = np.eye(4)
+    T[:3, 3] = [0.1, 0.2, 0.3]
+
+    def pose_at(stamp):
+        return None  # the joint state after the stamp never comes
+
+    pose_at.fallback = lambda stamp: T
+    camera = Ros2Camera(ros.node, cfg, pose_source=pose_at)
+    pub = Publisher(peer, cfg)
+    wait_until(pub.connected)
+    rgb, depth = _images(5)
+    wait_until(lambda: camera._pending is not None, action=lambda: pub.frame(rgb, depth, 4.0))
+    paired = camera._pending[3]
+    frame = wait_until(camera.latest)
+    import time
+    assert time.monotonic() - paired >= cfg["camera"]["pose"]["wait_s"]
+    assert np.allclose(frame.T_base_camera, T) and camera.pose_fallbacks == 1

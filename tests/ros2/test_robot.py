@@ -163,6 +163,9 @@ def test_camera_pose_source_interpolates_joint_states(cfg, nodes):
     wait_until(lambda: pose_at(1.005) is not None,
                action=lambda: driver.publish_state(1.01, np.full(7, 0.2), np.zeros(7)))
     assert np.allclose(pose_at(1.005)[:3, 3], [0.1, 0.1, 0.1])
+    # after a wait the camera takes the joints continued from the last two states (in tolerance)
+    assert np.allclose(pose_at.fallback(1.02)[:3, 3], [0.4, 0.4, 0.4])
+    assert pose_at.fallback(1.2) is None
 
 
 def test_default_fk_is_the_control_kinematics(cfg, nodes):

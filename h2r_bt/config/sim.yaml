@@ -67,7 +67,7 @@ scene:
     inner_size: [0.24, 0.30, 0.15]  # m, inside length/width/height
     wall: 0.01
     color: [0.15, 0.35, 0.65, 1.0]
-  clutter_area: [[-0.15, 0.25], [0.20, 0.55]]   # x range, y range on the desk (robot's left)
+  clutter_area: [[0.40, 0.75], [0.14, 0.40]]   # x range, y range on the desk (robot's left, in view)
   clutter_objects: [tuna, lemon, jelly, plum, custard]
   light_pos: [0.6, 0.0, 2.0]
 
@@ -124,7 +124,7 @@ human:
   withdraw_speed: 0.25            # m/s
   weld_solref: [0.01, 1.0]
   background_person:
-    xy: [1.90, -0.55]
+    xy: [1.30, -0.45]
     yaw_deg: 180.0
     shirt_color: [0.55, 0.20, 0.20, 1.0]
 

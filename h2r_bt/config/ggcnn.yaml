@@ -22,7 +22,8 @@ detect:
   jaw_ratio: 0.5                  # jaw size = ratio x opening width when a grasp becomes a rectangle
 
 inference:
-  backend: auto                   # auto | torch | onnxruntime | opencv
+  backend: auto                   # auto | torch | torch_cl | onnxruntime | opencv
+  auto_order: [onnxruntime, torch_cl, opencv]   # fastest first (bench/bench_ggcnn.py); torch last
   threads: 2                      # intra-op threads for every backend
   match_tolerance: 1.0e-4         # an exported backend is used only if it matches torch this closely
   onnx_opset: 17
@@ -70,15 +71,15 @@ data:
 
 train:
   seed: 1
-  epochs: 8
-  batch_size: 16
-  learning_rate: 0.001
-  crop: 204                       # px, random training crops (multiple of 12) around the object
+  epochs: 4
+  batch_size: 8
+  learning_rate: 0.002
+  crop: 144                       # px, random training crops (multiple of 12) around the object
   rotate: true                    # random rotation augmentation
-  zoom: [0.8, 1.0]                # random zoom (crop-and-resize) factor
+  zoom: [0.8, 1.25]               # random zoom (scale) factor, log-uniform
   noise_sigma: 0.002              # m, extra Gaussian noise on the input
   threads: 2
-  val_count: 100                  # held-out images scored after each epoch (subset of test split)
+  val_count: 50                   # images of a separate val split (train seed + 1) scored after each epoch
 
 tests:
   heldout_seed: 424242            # fixed small held-out subset for the accuracy regression test

@@ -12,10 +12,36 @@ import io
 import numpy as np
 import torch
 
-BACKENDS = ("torch", "onnxruntime", "opencv")
+BACKENDS = ("torch", "torch_cl", "onnxruntime", "opencv")
+
+
+class FusedHeads(torch.nn.Module):
+    """The same network with its four 2x2 heads concatenated into one 4-channel convolution.
+
+    Mathematically identical to the original (the heads read the same features); one
+    convolution instead of four is faster on CPU and gives exporters a smaller graph.
+    """
+
+    def __init__(self, net: torch.nn.Module):
+        super().__init__()
+        heads = [net.pos_output, net.cos_output, net.sin_output, net.width_output]
+        self.body = torch.nn.ModuleList([m for n, m in net.named_children() if not n.endswith("_output")])
+        self.act_last = not hasattr(net, "features")
+        h0 = heads[0]
+        self.head = torch.nn.Conv2d(h0.in_channels, 4, h0.kernel_size, stride=h0.stride, padding=h0.padding)
+        with torch.no_grad():
+            self.head.weight.copy_(torch.cat([h.weight for h in heads], 0))
+            self.head.bias.copy_(torch.cat([h.bias for h in heads], 0))
+
+    def forward(self, x):
+        for m in self.body:
+            x = torch.relu(m(x)) if self.act_last else m(x)
+        return self.head(x)
 
 
 class TorchBackend:
+    """Plain torch forward pass under ``inference_mode``."""
+
     name = "torch"
 
     def __init__(self, net: torch.nn.Module, threads: int, size: int):
@@ -28,14 +54,29 @@ class TorchBackend:
         return [o[0, 0].numpy() for o in out]
 
 
+class TorchChannelsLastBackend:
+    """torch with fused heads and channels-last (NHWC) tensors: oneDNN's fast layout on CPU."""
+
+    name = "torch_cl"
+
+    def __init__(self, net: torch.nn.Module, threads: int, size: int):
+        torch.set_num_threads(threads)
+        self.net = FusedHeads(net).eval().to(memory_format=torch.channels_last)
+
+    def __call__(self, x: np.ndarray):
+        with torch.inference_mode():
+            out = self.net(torch.from_numpy(x).contiguous(memory_format=torch.channels_last))
+        out = out[0].contiguous().numpy()
+        return [out[i] for i in range(4)]
+
+
 def export_onnx(net: torch.nn.Module, size: int, opset: int) -> bytes:
-    """The network as ONNX bytes, input ``depth`` [1,1,size,size], outputs pos/cos/sin/width."""
+    """The network (heads fused) as ONNX bytes: input ``depth`` [1,1,S,S], output ``maps`` [1,4,S,S]."""
     buf = io.BytesIO()
     dummy = torch.zeros(1, 1, size, size)
     with torch.no_grad():
-        torch.onnx.export(net.eval(), (dummy,), buf, input_names=["depth"],
-                          output_names=["pos", "cos", "sin", "width"], opset_version=opset,
-                          dynamo=False)
+        torch.onnx.export(FusedHeads(net).eval(), (dummy,), buf, input_names=["depth"],
+                          output_names=["maps"], opset_version=opset, dynamo=False)
     return buf.getvalue()
 
 
@@ -52,7 +93,8 @@ class OnnxRuntimeBackend:
         self.sess = ort.InferenceSession(export_onnx(net, size, opset), opts, providers=["CPUExecutionProvider"])
 
     def __call__(self, x: np.ndarray):
-        return [o[0, 0] for o in self.sess.run(None, {"depth": x})]
+        out = self.sess.run(None, {"depth": x})[0][0]
+        return [out[i] for i in range(4)]
 
 
 class OpenCVBackend:
@@ -64,16 +106,18 @@ class OpenCVBackend:
         cv2.setNumThreads(threads)
         data = np.frombuffer(export_onnx(net, size, opset), np.uint8)
         self.net = cv2.dnn.readNetFromONNX(data)
-        self.outs = ["pos", "cos", "sin", "width"]
 
     def __call__(self, x: np.ndarray):
         self.net.setInput(x)
-        return [o[0, 0] for o in self.net.forward(self.outs)]
+        out = self.net.forward()[0]
+        return [out[i] for i in range(4)]
 
 
 def make_backend(name: str, net: torch.nn.Module, threads: int, size: int, opset: int = 17):
     if name == "torch":
         return TorchBackend(net, threads, size)
+    if name == "torch_cl":
+        return TorchChannelsLastBackend(net, threads, size)
     if name == "onnxruntime":
         return OnnxRuntimeBackend(net, threads, size, opset)
     if name == "opencv":

@@ -67,8 +67,9 @@ class GraspNet:
     def load(cls, weights: str | Path | None = None, backend: str = "auto", cfg: dict | None = None) -> "GraspNet":
         """Load ``weights`` (default: the shipped file from ``ggcnn.yaml``) on ``backend``.
 
-        ``auto`` tries ONNX Runtime, then OpenCV DNN, keeping the first whose outputs match torch
-        within ``inference.match_tolerance`` on a probe image, else torch.
+        ``auto`` tries the backends of ``inference.auto_order`` (fastest first, as measured by
+        ``bench/bench_ggcnn.py``), keeping the first whose outputs match plain torch within
+        ``inference.match_tolerance`` on a probe image; plain torch is the last resort.
         """
         cfg = cfg or load_config("ggcnn")
         path = Path(weights) if weights is not None else default_weights_path(cfg)
@@ -80,7 +81,7 @@ class GraspNet:
         inf = cfg["inference"]
         size = int(cfg["model"]["input_size"])
         threads = int(inf["threads"])
-        names = ("onnxruntime", "opencv", "torch") if backend == "auto" else (backend,)
+        names = tuple(inf["auto_order"]) + ("torch",) if backend == "auto" else (backend,)
         if backend != "auto" and backend not in BACKENDS:
             raise ValueError(f"unknown backend '{backend}' (known: auto, {', '.join(BACKENDS)})")
         reference = make_backend("torch", net, threads, size)

@@ -1,0 +1,45 @@
+"""The Cornell grasp metric on a synthetic split, overall and per shape family.
+
+An image counts as a success when its best predicted grasp (the highest quality peak) has
+IoU > 0.25 with some ground-truth rectangle whose angle is within 30° (GG-CNN's
+``calculate_iou_match``; both rectangles use jaw size = opening x ``detect.jaw_ratio``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+from perception.ggcnn.grasp import cornell_match
+from perception.ggcnn.postprocess import detect_grasps, post_process
+
+
+def evaluate(net: torch.nn.Module, split, cfg: dict, indices=None, batch: int = 8) -> dict:
+    """Cornell accuracy (%) of ``net`` on ``split``: {"accuracy", "n", "per_family": {...}}."""
+    ev, pp, det = cfg["evaluation"], cfg["postprocess"], cfg["detect"]
+    clip = float(cfg["preprocess"]["clip"])
+    idx = list(range(len(split))) if indices is None else list(indices)
+    hits: dict[str, list[bool]] = {}
+    net.eval()
+    with torch.inference_mode():
+        for s in range(0, len(idx), batch):
+            chunk = idx[s: s + batch]
+            x = np.stack([split.depth[i].astype(np.float32) for i in chunk])
+            x = np.clip(x - x.mean(axis=(1, 2), keepdims=True), -clip, clip)[:, None]
+            outs = [o.numpy() for o in net(torch.from_numpy(np.ascontiguousarray(x)))]
+            for k, i in enumerate(chunk):
+                maps = post_process(*(o[k, 0] for o in outs), width_scale=float(cfg["model"]["width_scale"]),
+                                    quality_sigma=float(pp["quality_sigma"]), angle_sigma=float(pp["angle_sigma"]),
+                                    width_sigma=float(pp["width_sigma"]))
+                gs = detect_grasps(maps, int(ev["top_k"]), min_distance=int(det["min_distance"]),
+                                   threshold=float(det["threshold"]))
+                gts = split.grasps(i)
+                ok = any(cornell_match(g, gts, float(ev["iou_threshold"]), float(ev["angle_threshold_deg"]),
+                                       float(det["jaw_ratio"])) for g in gs)
+                hits.setdefault(split.family_name(i), []).append(ok)
+    allhits = [h for v in hits.values() for h in v]
+    return {
+        "accuracy": 100.0 * float(np.mean(allhits)) if allhits else 0.0,
+        "n": len(allhits),
+        "per_family": {f: {"accuracy": 100.0 * float(np.mean(v)), "n": len(v)} for f, v in sorted(hits.items())},
+    }

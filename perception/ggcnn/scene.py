@@ -1,0 +1,113 @@
+"""A small MuJoCo scene for rendering synthetic GG-CNN depth images (not the sim's world).
+
+One model holds a fixed pool of primitive geoms (background plane, bumps, a slab, object parts,
+clutter); each sample re-types, re-sizes and moves them and moves the camera, so the model and
+its EGL context are built once per process. Unused geoms are parked far below the plane.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+import mujoco  # noqa: E402
+
+N_BUMPS, N_OBJECT, N_CLUTTER = 4, 8, 4
+TYPES = {"box": mujoco.mjtGeom.mjGEOM_BOX, "sphere": mujoco.mjtGeom.mjGEOM_SPHERE,
+         "capsule": mujoco.mjtGeom.mjGEOM_CAPSULE, "ellipsoid": mujoco.mjtGeom.mjGEOM_ELLIPSOID,
+         "cylinder": mujoco.mjtGeom.mjGEOM_CYLINDER}
+PARK = np.array([0.0, 0.0, -20.0])
+
+
+def _xml(size: int) -> str:
+    pool = []
+    for prefix, n in (("bump", N_BUMPS), ("slab", 1), ("obj", N_OBJECT), ("clut", N_CLUTTER)):
+        for i in range(n):
+            pool.append(f'<geom name="{prefix}{i}" type="sphere" size="0.01" pos="0 0 -20" contype="0" conaffinity="0"/>')
+    return f"""<mujoco model="ggcnn_synth">
+  <statistic extent="1" center="0 0 0"/>
+  <visual><global offwidth="{size}" offheight="{size}"/><map znear="0.02" zfar="6"/></visual>
+  <worldbody>
+    <geom name="plane" type="plane" size="5 5 0.1" contype="0" conaffinity="0"/>
+    {''.join(pool)}
+    <camera name="cam" pos="0 0 0.5" fovy="30"/>
+  </worldbody>
+</mujoco>"""
+
+
+def look_at_quat(pos: np.ndarray, target: np.ndarray, roll: float) -> tuple[np.ndarray, np.ndarray]:
+    """MuJoCo camera quaternion looking from ``pos`` at ``target`` with a roll about the view axis.
+
+    Returns (quat wxyz, R_world_optical) where the optical frame is x right, y down, z forward.
+    """
+    z = target - pos
+    z = z / np.linalg.norm(z)
+    ref = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    x = np.cross(ref, z)
+    x /= np.linalg.norm(x)
+    y = np.cross(z, x)
+    c, s = math.cos(roll), math.sin(roll)
+    x, y = c * x + s * y, -s * x + c * y
+    R_opt = np.stack([x, y, z], axis=1)
+    R_mj = np.stack([x, -y, -z], axis=1)  # MuJoCo camera: x right, y up, looks along -z
+    q = np.zeros(4)
+    mujoco.mju_mat2Quat(q, R_mj.flatten())
+    return q, R_opt
+
+
+class SynthScene:
+    """Owns the model, data and renderer; ``render()`` returns (depth metres, geom-id image)."""
+
+    def __init__(self, size: int = 300):
+        self.size = size
+        self.model = mujoco.MjModel.from_xml_string(_xml(size))
+        self.data = mujoco.MjData(self.model)
+        self.renderer = mujoco.Renderer(self.model, size, size)
+        m = self.model
+        self.ids = {p: [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, f"{p}{i}") for i in range(n)]
+                    for p, n in (("bump", N_BUMPS), ("slab", 1), ("obj", N_OBJECT), ("clut", N_CLUTTER))}
+        self.plane_id = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "plane")
+        self.cam_id = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_CAMERA, "cam")
+
+    def reset(self) -> None:
+        for ids in self.ids.values():
+            for g in ids:
+                self.model.geom_pos[g] = PARK
+                self.model.geom_type[g] = TYPES["sphere"]
+                self.model.geom_size[g] = (0.01, 0, 0)
+
+    def set_geom(self, gid: int, type_: str, size, pos, quat) -> None:
+        m = self.model
+        m.geom_type[gid] = TYPES[type_]
+        sz = np.zeros(3)
+        sz[: len(size)] = size
+        m.geom_size[gid] = sz
+        m.geom_pos[gid] = pos
+        m.geom_quat[gid] = quat
+        m.geom_rbound[gid] = float(np.linalg.norm(sz)) + 1e-3
+
+    def set_camera(self, pos, quat, focal_px: float) -> None:
+        m = self.model
+        m.cam_pos[self.cam_id] = pos
+        m.cam_quat[self.cam_id] = quat
+        m.cam_fovy[self.cam_id] = math.degrees(2 * math.atan(self.size / 2 / focal_px))
+
+    def render(self) -> tuple[np.ndarray, np.ndarray]:
+        mujoco.mj_kinematics(self.model, self.data)
+        mujoco.mj_camlight(self.model, self.data)
+        r = self.renderer
+        r.enable_depth_rendering()
+        r.update_scene(self.data, camera=self.cam_id)
+        depth = r.render().copy()
+        r.disable_depth_rendering()
+        r.enable_segmentation_rendering()
+        r.update_scene(self.data, camera=self.cam_id)
+        seg = r.render()[..., 0].copy()
+        r.disable_segmentation_rendering()
+        return depth.astype(np.float32), seg.astype(np.int32)
+
+    def close(self) -> None:
+        self.renderer.close()

@@ -1,0 +1,149 @@
+"""Train GG-CNN on the synthetic splits (``h2r train-ggcnn``).
+
+Data splits are generated on first use and cached under ``build/ggcnn_data/`` keyed by a hash of
+the data config, seed, count and families. Training: Adam, cosine learning-rate decay, the sum of
+the four MSE losses, random crops with rotation/zoom/flip/noise; fully determined by ``seed``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import platform
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+from tqdm import tqdm
+
+from h2r_bt.config import REPO_ROOT
+from perception.ggcnn import synth
+from perception.ggcnn.augment import augment
+from perception.ggcnn.evaluate import evaluate
+from perception.ggcnn.model import build, count_parameters
+from perception.ggcnn.weights import save
+
+DATA_DIR = REPO_ROOT / "build" / "ggcnn_data"
+
+
+def split_spec(cfg: dict, name: str) -> tuple[int, int, list]:
+    """(seed, count, families) of the named split: train, val, test or tests (the test subset)."""
+    d = cfg["data"]
+    train_f = list(d["train_families"])
+    test_f = train_f + list(d["test_only_families"])
+    if name == "train":
+        return int(d["train_seed"]), int(d["train_count"]), train_f
+    if name == "val":
+        return int(d["train_seed"]) + 1, int(cfg["train"]["val_count"]), train_f
+    if name == "test":
+        return int(d["test_seed"]), int(d["test_count"]), test_f
+    if name == "tests":
+        return int(cfg["tests"]["heldout_seed"]), int(cfg["tests"]["heldout_count"]), test_f
+    raise ValueError(f"unknown split '{name}'")
+
+
+def ensure_split(cfg: dict, name: str, data_dir: Path = DATA_DIR, workers: int | None = None,
+                 quiet: bool = False, count: int | None = None) -> synth.Split:
+    """Load the named split, rendering it first if it is not cached."""
+    seed, n, fams = split_spec(cfg, name)
+    n = count if count is not None else n
+    key = synth.split_key(cfg["data"], seed, n, fams)
+    path = Path(data_dir) / f"{name}-{seed}-{n}-{key}.npz"
+    if not path.is_file():
+        w = int(cfg["data"]["workers"]) if workers is None else workers
+        with tqdm(total=n, desc=f"render {name}", unit="img", disable=quiet, file=sys.stderr) as bar:
+            synth.generate(cfg["data"], seed, n, fams, path, workers=min(w, 2), progress=bar)
+    return synth.load_split(path)
+
+
+def make_batch(split, idx, rng, tcfg: dict, cfg: dict):
+    xs, ys = [], []
+    for i in idx:
+        r = split.rects[split.offsets[i]: split.offsets[i + 1]]
+        x, y = augment(split.depth[i], r, rng, int(tcfg["crop"]), tcfg["zoom"], bool(tcfg["rotate"]),
+                       float(tcfg["noise_sigma"]), float(cfg["preprocess"]["clip"]),
+                       float(cfg["model"]["width_scale"]))
+        xs.append(x)
+        ys.append(y)
+    y = np.stack(ys, 1)  # 4, B, 1, C, C
+    return torch.from_numpy(np.stack(xs)), [torch.from_numpy(np.ascontiguousarray(t)) for t in y]
+
+
+def train(cfg: dict, out: Path, epochs: int | None = None, seed: int | None = None, command: str = "",
+          quiet: bool = False, max_steps: int | None = None, train_split=None, log=None) -> dict:
+    """Train, evaluate on the held-out split, write ``out`` and ``out.json``; returns the card."""
+    tcfg = cfg["train"]
+    epochs = int(tcfg["epochs"] if epochs is None else epochs)
+    seed = int(tcfg["seed"] if seed is None else seed)
+    torch.set_num_threads(int(tcfg["threads"]))
+    torch.manual_seed(seed)
+    rng = np.random.default_rng(seed)
+    t0 = time.time()
+    tr = train_split if train_split is not None else ensure_split(cfg, "train", quiet=quiet)
+    val = ensure_split(cfg, "val", quiet=quiet) if train_split is None else None
+    t_data = time.time() - t0
+    arch = cfg["model"]["arch"]
+    net = build(arch).to(memory_format=torch.channels_last)  # ~4x faster convolutions on CPU
+    opt = torch.optim.Adam(net.parameters(), lr=float(tcfg["learning_rate"]))
+    bs = int(tcfg["batch_size"])
+    steps_per_epoch = math.ceil(len(tr) / bs)
+    total = steps_per_epoch * epochs if max_steps is None else min(max_steps, steps_per_epoch * epochs)
+    lr0 = float(tcfg["learning_rate"])
+    history = []
+    step = 0
+    t1 = time.time()
+    with tqdm(total=total, desc="train ggcnn", unit="batch", disable=quiet, file=sys.stderr) as bar:
+        for epoch in range(epochs):
+            order = rng.permutation(len(tr))
+            net.train()
+            losses = []
+            for b in range(steps_per_epoch):
+                if step >= total:
+                    break
+                for g in opt.param_groups:
+                    g["lr"] = lr0 * (0.05 + 0.95 * 0.5 * (1 + math.cos(math.pi * step / total)))
+                x, y = make_batch(tr, order[b * bs:(b + 1) * bs], rng, tcfg, cfg)
+                loss, _ = net.compute_loss(x.contiguous(memory_format=torch.channels_last), y)
+                opt.zero_grad()
+                loss.backward()
+                opt.step()
+                losses.append(float(loss.detach()))
+                step += 1
+                bar.update(1)
+                bar.set_postfix(epoch=epoch + 1, loss=f"{np.mean(losses[-50:]):.4f}")
+            entry = {"epoch": epoch + 1, "loss": float(np.mean(losses)) if losses else None}
+            if val is not None:
+                entry["val_accuracy"] = evaluate(net, val, cfg)["accuracy"]
+            history.append(entry)
+            if log:
+                log(json.dumps(entry))
+            if step >= total:
+                break
+    t_train = time.time() - t1
+    card = {
+        "arch": arch,
+        "parameters": count_parameters(net),
+        "command": command,
+        "seed": seed,
+        "epochs": epochs,
+        "steps": step,
+        "data": {n: dict(zip(("seed", "count", "families"), split_spec(cfg, n))) for n in ("train", "val", "test")},
+        "history": history,
+        "time_s": {"data": round(t_data, 1), "train": round(t_train, 1)},
+        "machine": {"torch": torch.__version__, "threads": torch.get_num_threads(), "python": platform.python_version()},
+    }
+    if train_split is None:
+        t2 = time.time()
+        test = ensure_split(cfg, "test", quiet=quiet)
+        card["heldout"] = evaluate(net, test, cfg)
+        tests = ensure_split(cfg, "tests", quiet=quiet)
+        card["tests_subset"] = evaluate(net, tests, cfg)
+        card["time_s"]["eval"] = round(time.time() - t2, 1)
+    net = net.to(memory_format=torch.contiguous_format)
+    out = Path(out)
+    save(net, out, arch, {k: v for k, v in card.items() if k != "history"})
+    out.with_suffix(".json").write_text(json.dumps(card, indent=2) + "\n")
+    card["net"] = net
+    return card

@@ -100,3 +100,13 @@ def test_noise_is_seeded(make_world):
     c = make_world("static-pinch", seed=4, render=True, resolution="low").camera.latest()
     assert np.array_equal(a.depth, b.depth) and np.array_equal(a.rgb, b.rgb)
     assert not np.array_equal(a.depth, c.depth)
+
+
+@pytest.mark.parametrize("name", ["static-pinch", "palm", "two-hands", "side-grasp", "side-left",
+                                  "side-right", "wide-object", "background-person"])
+def test_presented_object_is_visible_from_home(make_world, name):
+    w = make_world(name, render=True, resolution="low", overrides=["camera.noise=false"])
+    w.advance(1.1)
+    f = w.camera.latest()
+    visible = (f.truth == TruthLabel.OBJECT).sum()
+    assert visible > 0.01 * f.truth.size, f"{name}: only {visible} object pixels"

@@ -91,3 +91,15 @@ def test_gripper_moves_at_speed_and_squeezes_with_the_commanded_force(make_world
     assert s.gripper_width == pytest.approx(0.050, abs=0.002)  # the spam can's 5 cm side
     assert s.gripper_force == pytest.approx(20.0, rel=0.1)
     assert np.all(w.finger_forces > 15.0)
+
+
+def test_injected_robot_error_at_the_scenario_time(make_world):
+    w = make_world("robot-error")
+    w.robot.command_joint_velocity([0.05, 0, 0, 0, 0, 0, 0])
+    w.advance(2.9)
+    assert w.robot.state().error is None
+    w.advance(0.2)
+    e = w.robot.state().error
+    assert e is not None and e.kind == "injected" and e.stamp == pytest.approx(3.0, abs=w.dt)
+    w.advance(0.1)
+    assert np.abs(w.robot.state().dq).max() < 1e-3

@@ -252,3 +252,19 @@ def urdf_velocity_limits(robot_cfg: dict) -> np.ndarray:
     _urdf_effort(robot_cfg, ARM_JOINTS[0])
     table = _EFFORT_CACHE[str(urdf_path(robot_cfg))]
     return np.array([table[j][1] for j in ARM_JOINTS])
+
+
+def panda_spec(robot_cfg: dict | None = None, sim_cfg: dict | None = None,
+               camera_cfg: dict | None = None) -> mujoco.MjSpec:
+    """A stand-alone MjSpec holding just the desk-mounted Panda (drives, TCP site, camera),
+    from robot.yaml / sim.yaml / camera.yaml unless given: ``panda_spec().compile()``."""
+    from h2r_bt.config import load_config
+
+    robot_cfg = robot_cfg or load_config("robot")
+    sim_cfg = sim_cfg or load_config("sim")
+    camera_cfg = camera_cfg or load_config("camera")
+    spec = mujoco.MjSpec()
+    spec.compiler.degree = False
+    spec.option.timestep = float(sim_cfg["physics"]["timestep"])
+    add_panda(spec, robot_cfg, sim_cfg, camera_intrinsics(camera_cfg))
+    return spec

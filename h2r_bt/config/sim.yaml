@@ -132,4 +132,4 @@ metrics:
   arm_moved_threshold: 0.002      # rad: the arm "first moved" when any joint left its start by this
   gripper_hold_min_force: 1.0     # N per finger: a finger "touches" the object above this
   contact_event_gap: 0.05         # s: robot-human contacts of one pair closer in time merge
-  distance_every: 5               # physics steps between robot-human distance measurements
+  distance_every: 1               # physics steps between robot-human distance measurements

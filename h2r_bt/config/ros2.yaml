@@ -58,7 +58,8 @@ robot:
     command: {depth: 1, reliability: reliable, durability: volatile}
   watchdog:
     max_age_s: 0.25               # arm joint states older than this (wall time) -> error 'communication'
-    period_s: 0.05                # how often the watchdog looks
+    max_gripper_age_s: 0.5        # finger joint states older than this -> 'communication' too
+    period_s: 0.05                # how often the watchdog looks (and stops the arm once if stale)
 
 clock:
   use_sim_time: false             # true: the node clock follows /clock (the sim bridge publishes it)

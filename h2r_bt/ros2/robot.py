@@ -112,6 +112,8 @@ class Ros2Robot:
         self._arm: Optional[tuple[float, np.ndarray, np.ndarray]] = None  # stamp, q, dq
         self._arm_wall: Optional[float] = None
         self._fingers: tuple[float, float] = (0.0, 0.0)  # width, force
+        self._fingers_wall: Optional[float] = None
+        self._max_gripper_age = float(get(rob, "watchdog.max_gripper_age_s"))
         self._error: Optional[RobotError] = None
         self._wrench = np.zeros(6)
         self._stale_logged = False
@@ -171,6 +173,7 @@ class Ros2Robot:
             force = float(np.mean(np.abs(effort))) if effort is not None else 0.0
             with self._lock:
                 self._fingers = (float(np.sum(fingers)), force)
+                self._fingers_wall = self._wall()
 
     def _on_error(self, msg: String) -> None:
         parsed = convert.text_to_error(msg.data)
@@ -199,11 +202,12 @@ class Ros2Robot:
         return True
 
     def state(self) -> RobotState:
-        """The newest joint state as a RobotState; ``error.kind == "communication"`` when none
-        arrived yet or the newest is older than the watchdog's limit."""
+        """The newest joint state as a RobotState; ``error.kind == "communication"`` when no arm
+        or finger state arrived yet or the newest is older than the watchdog's limits."""
         with self._lock:
             arm, arm_wall = self._arm, self._arm_wall
             width, force = self._fingers
+            fingers_wall = self._fingers_wall
             error, wrench = self._error, self._wrench.copy()
         now_wall = self._wall()
         if arm is None:
@@ -219,6 +223,16 @@ class Ros2Robot:
                 error = RobotError("communication",
                                    f"joint states stale: last one {age:.3f} s ago "
                                    f"(limit {self._max_age:.3f} s)", stamp)
+                if not self._stale_logged:
+                    self._node.get_logger().error(f"Ros2Robot: {error.message}")
+                self._stale_logged = True
+            elif fingers_wall is None or now_wall - fingers_wall > self._max_gripper_age:
+                # without the fingers a grasp cannot be checked: as bad as no arm state
+                what = ("no finger joint states received yet" if fingers_wall is None else
+                        f"finger joint states stale: last one {now_wall - fingers_wall:.3f} s "
+                        f"ago (limit {self._max_gripper_age:.3f} s)")
+                error = RobotError("communication", f"{what} ({', '.join(self.finger_joints)})",
+                                   stamp)
                 if not self._stale_logged:
                     self._node.get_logger().error(f"Ros2Robot: {error.message}")
                 self._stale_logged = True

@@ -127,6 +127,29 @@ def test_stale_joint_states_report_communication(cfg, nodes):
                action=lambda: driver.publish_state(1.1, np.zeros(7), np.zeros(7)))
 
 
+def test_missing_or_stale_finger_states_report_communication(cfg, nodes):
+    wall = [50.0]
+    ros, peer = nodes("robot"), nodes("driver")
+    robot = Ros2Robot(ros.node, cfg, fk=fake_fk, camera_fk=fake_fk, wall=lambda: wall[0])
+    driver = FakeDriver(peer, cfg)
+    arm = cfg["robot"]["arm_joints"]
+    only_arm = lambda: driver.js.publish(convert.joint_state_msg(1.0, arm, np.zeros(7)))  # noqa: E731
+    err = wait_until(lambda: robot.has_state() and robot.state().error, action=only_arm)
+    assert err.kind == "communication" and "no finger joint states" in err.message
+    wait_until(lambda: robot.state().error is None,
+               action=lambda: driver.publish_state(1.0, np.zeros(7), np.zeros(7)))
+    time.sleep(0.3)  # drain
+    wall[0] += 0.9 * cfg["robot"]["watchdog"]["max_age_s"]
+    only_arm()
+    wait_until(lambda: robot.state().q is not None and robot._arm_wall == wall[0])
+    assert robot.state().error is None
+    wall[0] += cfg["robot"]["watchdog"]["max_gripper_age_s"]
+    only_arm()
+    wait_until(lambda: robot._arm_wall == wall[0])
+    err = robot.state().error
+    assert err.kind == "communication" and "finger joint states stale" in err.message
+
+
 def test_recover_calls_the_service(cfg, nodes):
     ros, peer = nodes("robot"), nodes("driver")
     robot = Ros2Robot(ros.node, cfg, fk=fake_fk, camera_fk=fake_fk)

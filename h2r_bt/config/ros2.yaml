@@ -35,7 +35,8 @@ camera:
     qos: {depth: 20, reliability: reliable, durability: volatile}
     tolerance_s: 0.050            # a pose this far from the frame's stamp at most
     wait_s: 0.030                 # wall s a frame waits for the joint state after its stamp;
-                                  # then the nearest one within tolerance_s is taken
+                                  # then the joints continued from the last two states (or the
+                                  # nearest state) within tolerance_s are taken
     history: 200                  # stamped poses / joint states kept for the lookup
 
 robot:

@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from sim.geometry import frame_from_axes, quat_from_mat, rpy_mat, slerp, smoothstep, z_to
+from sim.geometry import frame_from_axes, mat_from_quat, quat_from_mat, slerp, smoothstep, z_to
 from sim.objects import ObjectSpec
 from sim.panda import BIT_HUMAN, BIT_ROBOT
 
@@ -42,13 +42,13 @@ def stand_frame(stand: dict, floor_z: float):
     return origin, f, r
 
 
-def _geom(body, cfg_h, name, gtype, size, rgba, margin, **kw):
+def _geom(body, name, gtype, size, rgba, **kw):
     body.add_geom(name=name, type=gtype, size=size, rgba=rgba, contype=BIT_HUMAN,
                   conaffinity=BIT_ROBOT, **kw)
 
 
 def add_body_static(spec: mujoco.MjSpec, h: dict, prefix: str, stand: dict, floor_z: float,
-                    shirt, margin: float, arms: bool = False) -> None:
+                    shirt, arms: bool = False) -> None:
     """Torso, legs, neck, head (and, for a background person, hanging arms)."""
     origin, f, r = stand_frame(stand, floor_z)
     R = np.column_stack([f, -r, Z])  # body frame: x forward, y left, z up
@@ -57,27 +57,27 @@ def add_body_static(spec: mujoco.MjSpec, h: dict, prefix: str, stand: dict, floo
     hip, sh = float(h["hip_height"]), float(h["shoulder_height"])
     half_w, depth = float(h["shoulder_breadth"]) / 2, float(h["torso_depth"]) / 2
     G = mujoco.mjtGeom
-    _geom(body, h, f"{prefix}chest", G.mjGEOM_BOX, [depth, half_w - 0.03, (sh - hip) / 2],
-          shirt, margin, pos=[0, 0, (sh + hip) / 2])
-    _geom(body, h, f"{prefix}shoulders", G.mjGEOM_CAPSULE, [0.055, half_w - 0.055, 0],
-          shirt, margin, pos=[0, 0, sh - 0.03], quat=[0.7071068, 0.7071068, 0, 0])
+    _geom(body, f"{prefix}chest", G.mjGEOM_BOX, [depth, half_w - 0.03, (sh - hip) / 2],
+          shirt, pos=[0, 0, (sh + hip) / 2])
+    _geom(body, f"{prefix}shoulders", G.mjGEOM_CAPSULE, [0.055, half_w - 0.055, 0],
+          shirt, pos=[0, 0, sh - 0.03], quat=[0.7071068, 0.7071068, 0, 0])
     for s in (-1, 1):
-        _geom(body, h, f"{prefix}leg{'l' if s > 0 else 'r'}", G.mjGEOM_CAPSULE, [0.07, hip / 2 - 0.05, 0],
-              trousers, margin, pos=[0, s * 0.1, hip / 2])
+        _geom(body, f"{prefix}leg{'l' if s > 0 else 'r'}", G.mjGEOM_CAPSULE, [0.07, hip / 2 - 0.05, 0],
+              trousers, pos=[0, s * 0.1, hip / 2])
     neck = float(h["neck_length"])
     head_r = float(h["head_radius"])
-    _geom(body, h, f"{prefix}neck", G.mjGEOM_CAPSULE, [0.045, neck / 2, 0], skin, margin,
+    _geom(body, f"{prefix}neck", G.mjGEOM_CAPSULE, [0.045, neck / 2, 0], skin,
           pos=[0, 0, sh + neck / 2])
-    _geom(body, h, f"{prefix}head", G.mjGEOM_ELLIPSOID, [head_r * 1.05, head_r * 0.9, head_r * 1.15],
-          skin, margin, pos=[0.01, 0, sh + neck + head_r])
+    _geom(body, f"{prefix}head", G.mjGEOM_ELLIPSOID, [head_r * 1.05, head_r * 0.9, head_r * 1.15],
+          skin, pos=[0.01, 0, sh + neck + head_r])
     body.add_geom(name=f"{prefix}hair", type=G.mjGEOM_ELLIPSOID,
                   size=[head_r * 1.08, head_r * 0.95, head_r * 0.9], rgba=hair,
                   pos=[-0.015, 0, sh + neck + head_r * 1.35], contype=0, conaffinity=0)
     if arms:
         arm = float(h["upper_arm_length"]) + float(h["forearm_length"])
         for s in (-1, 1):
-            _geom(body, h, f"{prefix}arm{'l' if s > 0 else 'r'}", G.mjGEOM_CAPSULE,
-                  [float(h["upper_arm_radius"]), arm / 2, 0], shirt, margin,
+            _geom(body, f"{prefix}arm{'l' if s > 0 else 'r'}", G.mjGEOM_CAPSULE,
+                  [float(h["upper_arm_radius"]), arm / 2, 0], shirt,
                   pos=[0, s * (half_w + 0.01), sh - 0.03 - arm / 2])
 
 
@@ -90,7 +90,7 @@ class HumanHandles:
     palm_body: dict = field(default_factory=dict)  # side -> body id
 
 
-def add_arms(spec: mujoco.MjSpec, h: dict, stand: dict, floor_z: float, margin: float) -> None:
+def add_arms(spec: mujoco.MjSpec, h: dict) -> None:
     """Upper arm, forearm and palm of both arms as mocap bodies; five two-phalanx fingers each."""
     G = mujoco.mjtGeom
     L1, L2 = float(h["upper_arm_length"]), float(h["forearm_length"])
@@ -99,13 +99,13 @@ def add_arms(spec: mujoco.MjSpec, h: dict, stand: dict, floor_z: float, margin: 
     kp = float(h["finger_kp"])
     for side in SIDES:
         up = spec.worldbody.add_body(name=f"human_{side}_upperarm", mocap=True)
-        _geom(up, h, f"human_{side}_upperarm", G.mjGEOM_CAPSULE, [float(h["upper_arm_radius"]), 0, 0],
-              shirt, margin, fromto=[0, 0, 0, 0, 0, L1])
+        _geom(up, f"human_{side}_upperarm", G.mjGEOM_CAPSULE, [float(h["upper_arm_radius"]), 0, 0],
+              shirt, fromto=[0, 0, 0, 0, 0, L1])
         fo = spec.worldbody.add_body(name=f"human_{side}_forearm", mocap=True)
-        _geom(fo, h, f"human_{side}_forearm", G.mjGEOM_CAPSULE, [float(h["forearm_radius"]), 0, 0],
-              skin, margin, fromto=[0, 0, 0.02, 0, 0, L2])
+        _geom(fo, f"human_{side}_forearm", G.mjGEOM_CAPSULE, [float(h["forearm_radius"]), 0, 0],
+              skin, fromto=[0, 0, 0.02, 0, 0, L2])
         palm = spec.worldbody.add_body(name=f"human_{side}_palm", mocap=True)
-        _geom(palm, h, f"human_{side}_palm", G.mjGEOM_BOX, [pl / 2, pb / 2, pt / 2], skin, margin)
+        _geom(palm, f"human_{side}_palm", G.mjGEOM_BOX, [pl / 2, pb / 2, pt / 2], skin)
         thumb_side = -1.0 if side == "r" else 1.0  # right hand: thumb at -y (see module doc)
         for name in FINGERS:
             length, radius, across = (float(v) for v in h["fingers"][name])
@@ -120,12 +120,12 @@ def add_arms(spec: mujoco.MjSpec, h: dict, stand: dict, floor_z: float, margin: 
             b1 = palm.add_body(name=f"human_{side}_{name}1", pos=base, quat=quat, gravcomp=1)
             b1.add_joint(name=f"human_{side}_{name}1", type=mujoco.mjtJoint.mjJNT_HINGE,
                          axis=[0, -1, 0], range=[-0.2, 1.8], armature=0.002, damping=[0.05, 0, 0])
-            _geom(b1, h, f"human_{side}_{name}1", G.mjGEOM_CAPSULE, [radius, 0, 0], skin, margin,
+            _geom(b1, f"human_{side}_{name}1", G.mjGEOM_CAPSULE, [radius, 0, 0], skin,
                   fromto=[0, 0, 0, l1, 0, 0], mass=0.012)
             b2 = b1.add_body(name=f"human_{side}_{name}2", pos=[l1, 0, 0], gravcomp=1)
             b2.add_joint(name=f"human_{side}_{name}2", type=mujoco.mjtJoint.mjJNT_HINGE,
                          axis=[0, -1, 0], range=[-0.1, 1.9], armature=0.002, damping=[0.05, 0, 0])
-            _geom(b2, h, f"human_{side}_{name}2", G.mjGEOM_CAPSULE, [radius * 0.92, 0, 0], skin, margin,
+            _geom(b2, f"human_{side}_{name}2", G.mjGEOM_CAPSULE, [radius * 0.92, 0, 0], skin,
                   fromto=[0, 0, 0, l2, 0, 0], mass=0.008)
             for k in (1, 2):
                 act = spec.add_actuator(name=f"human_{side}_{name}{k}", target=f"human_{side}_{name}{k}",
@@ -332,7 +332,6 @@ class HumanScript:
                 continue
             pos = rest.pos + s * (pres.pos - rest.pos)
             q = slerp(quat_from_mat(rest.R), quat_from_mat(pres.R), s)
-            from sim.geometry import mat_from_quat
             posture = pres.posture if s >= 0.6 else "rest"
             out[side] = (pos + (self.offset if s >= 1.0 else 0.0), mat_from_quat(q), posture)
         return out

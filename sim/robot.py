@@ -15,7 +15,6 @@ from __future__ import annotations
 
 from typing import Optional
 
-import mujoco
 import numpy as np
 
 from h2r_bt.ports import RobotError, RobotState

@@ -105,7 +105,6 @@ def build_spec(robot_cfg: dict, camera_cfg: dict, sim_cfg: dict, scenario: dict,
 
     h = sim_cfg["human"]
     hs = scenario["human"]
-    margin = float(h["proximity_range"])
     obj = None
     if scenario["object"] != "none":
         obj = catalogue.objects[scenario["object"]]
@@ -115,8 +114,8 @@ def build_spec(robot_cfg: dict, camera_cfg: dict, sim_cfg: dict, scenario: dict,
     P = np.asarray(h["present"][hs["side"]], float) + np.asarray(hs["present_offset"], float)
     if hs["present"]:
         stand = dict(h["stand"][hs["side"]])
-        human_mod.add_body_static(spec, h, "human_", stand, floor_z, h["shirt_color"], margin)
-        human_mod.add_arms(spec, h, stand, floor_z, margin)
+        human_mod.add_body_static(spec, h, "human_", stand, floor_z, h["shirt_color"])
+        human_mod.add_arms(spec, h)
         origin, _, _ = human_mod.stand_frame(stand, floor_z)
         toward = origin - P
         toward[2] = 0.0
@@ -169,6 +168,6 @@ def build_spec(robot_cfg: dict, camera_cfg: dict, sim_cfg: dict, scenario: dict,
     if scenario["background_person"]:
         bp = h["background_person"]
         human_mod.add_body_static(spec, h, "bg_", {"xy": bp["xy"], "yaw_deg": bp["yaw_deg"]},
-                                  floor_z, bp["shirt_color"], 0.0, arms=True)
+                                  floor_z, bp["shirt_color"], arms=True)
     info = SceneInfo(layout, stand, floor_z, obj, relpose, bc, inner, P)
     return spec, info

@@ -81,15 +81,6 @@ def add_body_static(spec: mujoco.MjSpec, h: dict, prefix: str, stand: dict, floo
                   pos=[0, s * (half_w + 0.01), sh - 0.03 - arm / 2])
 
 
-@dataclass
-class HumanHandles:
-    """Ids the script needs after compilation (filled by :meth:`bind`)."""
-
-    mocap: dict = field(default_factory=dict)  # (side, part) -> mocap index
-    finger_act: dict = field(default_factory=dict)  # side -> array of actuator ids (10)
-    palm_body: dict = field(default_factory=dict)  # side -> body id
-
-
 def add_arms(spec: mujoco.MjSpec, h: dict) -> None:
     """Upper arm, forearm and palm of both arms as mocap bodies; five two-phalanx fingers each."""
     G = mujoco.mjtGeom
@@ -252,8 +243,6 @@ class HumanScript:
         self.motion_start: float | None = None
         self.offset = np.zeros(3)
         self.presentable_at: float | None = None
-        # toward-gripper state: accumulated displacement
-        self._toward = np.zeros(3)
 
     # --- poses -------------------------------------------------------------------------------
     def _rest_pose(self, side: str) -> HandPose:
@@ -369,8 +358,3 @@ class HumanScript:
         i = self.mocap[(side, part)]
         self.d.mocap_pos[i] = pos
         self.d.mocap_quat[i] = quat
-
-    def presenting_palm_pose(self, t: float):
-        side = self.layout.hands[0].side
-        pos, R, _ = self.hand_targets(t)[side]
-        return side, pos, R

@@ -19,7 +19,7 @@ Presentation frame H at the presentation point P: x toward the person, z up.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np

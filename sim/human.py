@@ -243,6 +243,7 @@ class HumanScript:
         self.motion_start: float | None = None
         self.offset = np.zeros(3)
         self.presentable_at: float | None = None
+        self._last: dict = {}  # side -> (pos, R, posture) last written
 
     # --- poses -------------------------------------------------------------------------------
     def _rest_pose(self, side: str) -> HandPose:
@@ -340,6 +341,11 @@ class HumanScript:
             self.release_offset = target if n <= step else self.release_offset + delta * (step / n)
         hint_t = np.asarray(self.h["elbow_hint"], float)
         for side, (pos, R, posture) in self.hand_targets(t).items():
+            last = self._last.get(side)
+            if last is not None and last[2] == posture and np.array_equal(last[0], pos) \
+                    and np.array_equal(last[1], R):
+                continue  # unchanged: mocap poses and finger targets stay as they are
+            self._last[side] = (np.array(pos), np.array(R), posture)
             s = 1.0 if side == "r" else -1.0
             wrist = pos - R[:, 0] * (self.palm_len / 2)
             S = self.shoulder[side]

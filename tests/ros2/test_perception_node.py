@@ -25,7 +25,7 @@ from perception.ggcnn.postprocess import GraspMaps
 
 from ros2_helpers import wait_until
 
-H, W = 120, 160
+H, W = 240, 320  # small, but large enough for the 5 px human margin to leave room
 
 
 def predict(depth):

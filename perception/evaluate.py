@@ -6,6 +6,7 @@ HUMAN pixels, and — the safety figure — ``near_recall``: the share of truth 
 "Within 5 cm" is measured in 3-D: the lateral distance to the nearest truth object pixel (image
 distance at the human pixel's depth) combined with the depth difference to that object pixel
 (a human pixel without a depth reading takes the depth of the nearest human pixel with one).
+Truth human pixels exclude fingers seen *through* the object's mesh (:func:`truth_human`).
 """
 
 from __future__ import annotations
@@ -16,6 +17,33 @@ import cv2
 import numpy as np
 
 from h2r_bt.ports import Frame, TruthLabel
+
+
+SPECK_PX = 60  # see truth_human
+SPECK_ENCLOSED = 0.9
+
+
+def truth_human(frame: Frame, speck_px: int = SPECK_PX,
+                enclosed: float = SPECK_ENCLOSED) -> np.ndarray:
+    """Truth HUMAN pixels, less render artefacts: specks of at most ``speck_px`` pixels whose
+    surrounding ring is at least ``enclosed`` OBJECT are a finger intersecting the object's
+    mesh, seen through its face (a real finger stays behind the surface, hidden)."""
+    truth = frame.truth
+    human = truth == int(TruthLabel.HUMAN)
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(human.view(np.uint8), connectivity=8)
+    small = [i for i in range(1, n) if stats[i, cv2.CC_STAT_AREA] <= speck_px]
+    if not small:
+        return human
+    obj = truth == int(TruthLabel.OBJECT)
+    out = human.copy()
+    for i in small:
+        x, y, w, h = (int(v) for v in stats[i, :4])
+        y0, x0 = max(y - 2, 0), max(x - 2, 0)
+        comp = labels[y0:y + h + 2, x0:x + w + 2] == i
+        ring = cv2.dilate(comp.view(np.uint8), np.ones((5, 5), np.uint8)).astype(bool) & ~comp
+        if obj[y0:y + h + 2, x0:x + w + 2][ring].mean() >= enclosed:
+            out[y0:y + h + 2, x0:x + w + 2][comp] = False
+    return out
 
 
 def _nearest_value(where: np.ndarray, values: np.ndarray) -> np.ndarray:
@@ -34,7 +62,7 @@ def near_object(frame: Frame, near_m: float = 0.05) -> np.ndarray:
     """Truth human pixels within ``near_m`` (3-D) of a truth object pixel."""
     truth = frame.truth
     obj = (truth == int(TruthLabel.OBJECT)) & (frame.depth > 0)
-    human = truth == int(TruthLabel.HUMAN)
+    human = truth_human(frame)
     if not obj.any() or not human.any():
         return np.zeros(truth.shape, bool)
     # Silhouette pixels labelled object can carry the background's depth: keep the object's range.
@@ -53,7 +81,7 @@ def near_object(frame: Frame, near_m: float = 0.05) -> np.ndarray:
 def human_scores(mask: Optional[np.ndarray], frame: Frame, near_m: float = 0.05,
                  near: Optional[np.ndarray] = None) -> dict:
     """IoU / precision / recall of ``mask`` against truth HUMAN, and recall near the object."""
-    truth_h = frame.truth == int(TruthLabel.HUMAN)
+    truth_h = truth_human(frame)
     near = near_object(frame, near_m) if near is None else near
     m = np.zeros(truth_h.shape, bool) if mask is None else mask
     inter = int((m & truth_h).sum())
@@ -80,7 +108,7 @@ def object_scores(mask: Optional[np.ndarray], frame: Frame) -> dict:
 
 def grasp_clearance_px(pixel: tuple[int, int], frame: Frame) -> float:
     """Image distance (px) from a grasp pixel to the nearest truth human pixel (inf: none)."""
-    human = frame.truth == int(TruthLabel.HUMAN)
+    human = truth_human(frame)
     if not human.any():
         return float("inf")
     rows, cols = np.nonzero(human)

@@ -90,7 +90,7 @@ grasp:
   human_dilate_kernel: 5     # paper code: 5x5 dilation ...
   human_dilate_iterations: 2 # ... twice = 5 px margin; quality zeroed there
   restrict_to_target: true   # candidates only on the target's (human-free) mask
-  target_erode_px: 1         # ... shrunk by this, so the point is on the surface, not its rim
+  target_erode_px: 6         # ... shrunk by this: the point is inside the outline, clear of anything peeking from behind it
   min_quality: 0.05          # no grasp below this quality
   surface_window: 2          # px half-window: grasp depth = median of object depth around the pixel
   weights: null              # GG-CNN weights file (null: the shipped ones, see ggcnn.yaml)

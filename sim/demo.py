@@ -118,12 +118,13 @@ def grasp_pose(world, grasp_depth: float = 0.025):
     return T[:3, 3] - approach * max(half - grasp_depth, 0.0), R_grasp, approach
 
 
-def run(scenario: str, out: Path, seed: int, overrides: list[str], duration: float,
-        grasp_depth: float = 0.025) -> dict:
+def run(scenario: str, out: Path | None, seed: int, overrides: list[str], duration: float,
+        grasp_depth: float = 0.025, render: bool = True) -> dict:
     from sim.world import HandoverWorld
 
-    out.mkdir(parents=True, exist_ok=True)
-    world = HandoverWorld(scenario, seed, overrides=overrides)
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+    world = HandoverWorld(scenario, seed, overrides=overrides, render=render)
     arm = ScriptedArm(world)
     robot = world.robot
     d = world.data
@@ -189,7 +190,7 @@ def run(scenario: str, out: Path, seed: int, overrides: list[str], duration: flo
         if log == [] or log[-1].get("phase") != phase:
             log.append({"t": round(t, 3), "phase": phase})
         frame = world.camera.latest()
-        if frame is not None and t >= next_save and len(saved) < 5 * 3:
+        if out is not None and frame is not None and t >= next_save and len(saved) < 5 * 3:
             saved += save_frame(frame, out, f"t{t:05.2f}")
             next_save += 1.5
         world.step(control_steps)
@@ -206,9 +207,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--duration", type=float, default=14.0, help="sim seconds")
     ap.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
+    ap.add_argument("--grasp-depth", type=float, default=0.025,
+                    help="m the TCP goes inside the object's near surface along the approach")
     args = ap.parse_args(argv)
     try:
-        result = run(args.scenario, Path(args.out), args.seed, args.overrides, args.duration)
+        result = run(args.scenario, Path(args.out), args.seed, args.overrides, args.duration,
+                     grasp_depth=args.grasp_depth)
     except H2RError as exc:
         print(str(exc), file=sys.stderr)
         return 2

@@ -104,3 +104,15 @@ def test_tremor_moves_the_object_a_few_millimetres(make_world):
         ps.append(w.object_pose()[:3, 3].copy())
     spread = np.ptp(np.array(ps), axis=0)
     assert 0.001 < spread.max() < 0.015
+
+
+def test_scripted_handover_of_static_pinch_ends_in_the_bin():
+    """End to end (no tree): approach, grasp, the person lets go, carry, drop into the bin."""
+    from sim.demo import run
+
+    r = run("static-pinch", None, 0, [], 14.0, render=False)
+    m = r["metrics"]
+    assert [p["phase"] for p in r["phases"] if "phase" in p][-1] == "done"
+    assert m["object_state"] == "in_bin"
+    assert m["contact_count"] == 0 and m["min_distance"] > 0.01
+    assert m["object_presentable_at"] < m["arm_moved_at"] < m["gripper_closed_at"] < m["released_at"]

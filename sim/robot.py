@@ -149,7 +149,8 @@ class SimRobot:
 
     def after_step(self, link_forces: dict, wrench: np.ndarray) -> None:
         """Contact reflex from the net external force per link (computed by the world)."""
-        self._external_wrench = wrench
+        R = self._T_base_world[:3, :3]  # world -> base (identity for the default mount)
+        self._external_wrench = np.concatenate([R @ wrench[:3], R @ wrench[3:]])
         self._link_forces = link_forces
         if self._error is not None:
             return

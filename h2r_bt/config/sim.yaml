@@ -84,7 +84,7 @@ human:
   upper_arm_radius: 0.045
   forearm_length: 0.285
   forearm_radius: 0.035
-  hand_length: 0.189
+  # hand length (anthropometry ~0.189 m) = palm_length + the middle finger (0.105 + 0.082)
   hand_breadth: 0.085
   palm_length: 0.105
   palm_thickness: 0.028

@@ -68,7 +68,7 @@ clock:
 sim:
   # `h2r ros sim`: the MuJoCo world behind the same topics as the real robot.
   start_pose: home                # named pose (robot.yaml) the arm starts in, as in `h2r run`
-                                  # (executive.yaml start_pose); null: sim.yaml robot.initial_q
+                                  # (executive.yaml start_pose); null: as sim.yaml says
   step_s: 0.01                    # sim time advanced per loop iteration (100 Hz, the servo rate)
   real_time_factor: 1.0           # 1.0 = real time, 0 = as fast as it can
   joint_state_rate_hz: 100.0

@@ -8,7 +8,7 @@ import math
 import os
 import sys
 
-from h2r_bt.config import get, load_config
+from h2r_bt.config import get
 from h2r_bt.errors import H2RError
 from h2r_bt.ros2.node import load_ros2_config
 
@@ -60,15 +60,10 @@ def _jsonable(value):
 
 
 def start_pose_override(cfg: dict) -> list[str]:
-    """``sim.yaml`` override starting the world at ``sim.start_pose`` (robot.yaml named pose)."""
+    """``sim.yaml`` overrides starting the world at ``sim.start_pose`` (a robot.yaml named pose,
+    as ``h2r run`` does with executive.yaml ``start_pose``); none when it is null."""
     name = get(cfg, "sim.start_pose")
-    if name is None:
-        return []
-    poses = get(load_config("robot"), "named_poses")
-    if name not in poses:
-        raise H2RError(f"ros2.yaml sim.start_pose: no named pose '{name}' in robot.yaml "
-                       f"(known: {', '.join(sorted(poses))})")
-    return [f"robot.initial_q={list(map(float, poses[name]))}"]
+    return [] if name is None else ["robot.initial_q=null", f"robot.initial_pose={name}"]
 
 
 def _sim(args: argparse.Namespace, cfg: dict) -> int:

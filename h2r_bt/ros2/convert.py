@@ -11,6 +11,7 @@ wire and normalised on the way in. Time: a ``builtin_interfaces/Time`` is second
 
 from __future__ import annotations
 
+import math
 from typing import Optional, Sequence
 
 import numpy as np
@@ -31,11 +32,16 @@ class ConversionError(ValueError):
 
 
 def to_time(t: float) -> Time:
-    """Seconds -> builtin_interfaces/Time (rounded to the nanosecond)."""
-    ns = int(round(float(t) * 1e9))
-    if ns < 0:
-        raise ConversionError(f"ROS time cannot be negative: {t}")
-    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+    """Seconds -> builtin_interfaces/Time (rounded to the nanosecond; whole seconds split off
+    first, so epoch stamps keep all the precision a float has, ~0.25 us)."""
+    t = float(t)
+    if not math.isfinite(t) or t < 0:
+        raise ConversionError(f"ROS time must be finite and non-negative: {t}")
+    sec = math.floor(t)
+    ns = int(round((t - sec) * 1e9))
+    if ns >= 1_000_000_000:
+        sec, ns = sec + 1, ns - 1_000_000_000
+    return Time(sec=int(sec), nanosec=ns)
 
 
 def from_time(stamp: Time) -> float:

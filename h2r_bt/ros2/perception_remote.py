@@ -27,6 +27,11 @@ from h2r_bt.ros2.node import qos
 from h2r_bt.ros2.perception_wire import snapshot_from_wire
 
 
+# One frame's stamp seen through float seconds and builtin_interfaces/Time: epoch times in float64
+# are good to ~0.25 us, so stamps are matched within a microsecond, never compared for equality.
+STAMP_TOL = 1e-6
+
+
 class Ros2Perception:
     """PerceptionSource (``snapshot()``) fed by a remote perception node."""
 
@@ -58,7 +63,7 @@ class Ros2Perception:
             self.received["bad"] += 1
             return
         self.received["results"] += 1
-        self._remember(self._results, round(stamp, 9), data)
+        self._remember(self._results, stamp, data)
 
     def _on_masks(self, msg: Image) -> None:
         try:
@@ -67,19 +72,21 @@ class Ros2Perception:
             self.received["bad"] += 1
             return
         self.received["masks"] += 1
-        self._remember(self._masks, round(convert.from_time(msg.header.stamp), 9), bits)
+        self._remember(self._masks, convert.from_time(msg.header.stamp), bits)
 
     def snapshot(self) -> Any:
         """The newest complete remote snapshot (see the module docstring); before the first, an
         empty stale snapshot."""
         with self._lock:
-            candidates = [(stamp, data, self._masks.get(stamp))
+            masks = list(self._masks.items())
+            candidates = [(stamp, data, next((b for t, b in masks if abs(t - stamp) <= STAMP_TOL),
+                                             None))
                           for stamp, data in reversed(self._results.items())]
         now = self._clock.now()
         for stamp, data, bits in candidates:
             if bits is None and any(data.get("masks", {}).values()):
                 continue  # its masks are still on the way
-            frame = self._camera.frame_at(stamp)
+            frame = self._camera.frame_at(stamp, STAMP_TOL)
             if frame is None:
                 continue
             return snapshot_from_wire(data, bits, frame, now, self._max_age)

@@ -23,5 +23,5 @@ def test_user_errors_are_one_line(capsys, tmp_path):
     assert cli.main(["ros", "topics", "--ros", "robot.nope=1"]) == 2
     assert "no such key 'robot.nope'" in capsys.readouterr().err
     assert cli.main(["ros", "sim", "--scenario", "static-pinch", "--ros", "sim.start_pose=nowhere"]) == 2
-    assert "no named pose 'nowhere'" in capsys.readouterr().err
+    assert "'nowhere' is not in robot.yaml named_poses" in capsys.readouterr().err
     assert cli.main(["ros"]) == 2

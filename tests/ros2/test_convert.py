@@ -14,10 +14,14 @@ def _rotation(rng):
 
 
 def test_time_round_trip():
-    for t in (0.0, 1.5, 1734000000.123456789):
-        assert convert.from_time(convert.to_time(t)) == pytest.approx(t, abs=1e-9)
-    with pytest.raises(convert.ConversionError):
-        convert.to_time(-1.0)
+    for t in (0.0, 1.5, 0.9999999999, 1734000000.123456789):
+        msg = convert.to_time(t)
+        assert 0 <= msg.nanosec < 1_000_000_000
+        assert convert.from_time(msg) == pytest.approx(t, abs=5e-7)   # float64 epoch: ~0.25 us
+    assert convert.from_time(convert.to_time(12.345678901)) == 12.345678901
+    for bad in (-1.0, float("nan"), float("inf")):
+        with pytest.raises(convert.ConversionError):
+            convert.to_time(bad)
 
 
 @pytest.mark.parametrize("encoding", ["rgb8", "bgr8"])

@@ -96,4 +96,5 @@ def build_pipeline(cfg: Optional[dict] = None, clock=None, mode: Optional[str] =
     built.update(modules or {})
     return PerceptionPipeline(built, clock or WallClock(), max_age_s=float(p["max_age_s"]),
                               history=int(p["history"]), mode=mode or p["mode"],
-                              poll_s=float(p["feeder_poll_s"]))
+                              poll_s=float(p["feeder_poll_s"]),
+                              overlap_layers=bool(p["overlap_layers"]))

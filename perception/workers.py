@@ -133,10 +133,14 @@ class PerceptionPipeline:
     ``fn(LayerInput)``; :func:`perception.build.build_pipeline` wires the real ones from config.
     ``max_age_s``: results whose frame is older than this are stale. ``history``: how many
     frames' layer-1 results are kept while waiting for the rest of their layer.
+    ``overlap_layers`` (concurrent): layer 1 starts the next frame while the grasp layer works
+    on the previous one (throughput); False waits for the grasp layer (both cores for GG-CNN,
+    lower latency when it is the bottleneck).
     """
 
     def __init__(self, modules: Mapping[str, Callable], clock: Clock, max_age_s: float,
-                 history: int = 8, mode: str = "lockstep", poll_s: float = 0.002):
+                 history: int = 8, mode: str = "lockstep", poll_s: float = 0.002,
+                 overlap_layers: bool = True):
         missing = [name for name in WORKERS if name not in modules]
         if missing:
             raise ValueError(f"perception modules missing: {', '.join(missing)}")
@@ -147,6 +151,7 @@ class PerceptionPipeline:
         self.max_age_s = float(max_age_s)
         self.history = int(history)
         self.poll_s = float(poll_s)
+        self.overlap_layers = bool(overlap_layers)
         self._lock = threading.Lock()
         self._latest: dict[str, Stamped] = {}
         self._bundles: dict[int, dict] = {}  # seq -> {"frame": Frame, name: Stamped}
@@ -260,6 +265,8 @@ class PerceptionPipeline:
             bundle = self._bundles.get(result.seq)
             if result.worker == LAYER2:
                 self._consistent = (payload, result)
+                if self.mode == "concurrent" and not self.overlap_layers:
+                    next_frame = self._next_waiting()
             elif bundle is not None and bundle.get("_frame") is payload:
                 bundle[result.worker] = result
                 if all(name in bundle for name in LAYER1) and "_input" not in bundle:
@@ -267,11 +274,8 @@ class PerceptionPipeline:
                                          bundle["hand"])
                     bundle["_input"] = forward
                     self._complete = forward
-                    if self.mode == "concurrent":
-                        self._layer1_busy = False
-                        if self._layer1_waiting is not None:
-                            next_frame, self._layer1_waiting = self._layer1_waiting, None
-                            self._layer1_busy = True
+                    if self.mode == "concurrent" and self.overlap_layers:
+                        next_frame = self._next_waiting()
         if self.mode == "concurrent":
             if forward is not None:
                 self.workers[LAYER2].post(forward.frame.seq, forward.frame.stamp, forward)
@@ -281,6 +285,12 @@ class PerceptionPipeline:
             snap = self.snapshot()
             for listener in self._listeners:
                 listener(snap)
+
+    def _next_waiting(self) -> Optional[Frame]:
+        """Layer 1 is free: hand back the waiting frame (and stay busy) or go idle. Lock held."""
+        frame, self._layer1_waiting = self._layer1_waiting, None
+        self._layer1_busy = frame is not None
+        return frame
 
     def _prune(self) -> None:
         """Forget the oldest-arrived frames beyond ``history`` (not the smallest seqs: a new

@@ -7,6 +7,8 @@ pipeline:
   max_age_s: 0.2             # a result whose frame is older than this is stale (the arm stops)
   history: 8                 # frames whose layer-1 results are kept while their layer completes
   feeder_poll_s: 0.002       # feed_from(camera): how often to look for a new frame
+  overlap_layers: true       # layer 1 takes the next frame while grasp selection runs (throughput);
+                             # false: one frame at a time through both layers (latency)
   opencv_threads: 1          # cv2.setNumThreads for the worker threads (they already run in parallel)
 
 detection:

@@ -184,3 +184,32 @@ def test_lockstep_never_returns_an_older_frame_after_many_worlds():
             f = dataclasses.replace(base, seq=seq + world)
             snap = pipe.process(f)
             assert snap.frame is f
+
+
+def test_without_layer_overlap_one_frame_goes_through_both_layers_at_a_time():
+    spans = {"layer1": [], "grasp": []}
+    modules, _ = fake_modules(delay=0.01, grasp_delay=0.02)
+
+    def timed(fn, key):
+        def run(x):
+            t0 = time.perf_counter()
+            try:
+                return fn(x)
+            finally:
+                spans[key].append((t0, time.perf_counter()))
+        return run
+
+    modules = {k: timed(v, "grasp" if k == "grasp" else "layer1") for k, v in modules.items()}
+    clock = WallClock()
+    pipe = PerceptionPipeline(modules, clock, max_age_s=5.0, mode="concurrent",
+                              overlap_layers=False)
+    with pipe:
+        for f in frames(15, clock):
+            pipe.submit(f)
+            time.sleep(0.008)
+        deadline = time.monotonic() + 3
+        while pipe.snapshot().slots["grasp"].seq != 14 and time.monotonic() < deadline:
+            time.sleep(0.005)
+    assert pipe.snapshot().seq == 14
+    for g0, g1 in spans["grasp"]:
+        assert all(e <= g0 or s >= g1 for s, e in spans["layer1"])

@@ -47,6 +47,7 @@ class GraspSelector:
         self.iterations = int(grasp_cfg["human_dilate_iterations"])
         self.restrict = bool(grasp_cfg["restrict_to_target"])
         self.erode = int(grasp_cfg["target_erode_px"])
+        self._close = np.ones((5, 5), np.uint8)
         self.min_quality = float(grasp_cfg["min_quality"])
         self.window = int(grasp_cfg["surface_window"])
         self.max_width = float(max_width)
@@ -79,7 +80,7 @@ class GraspSelector:
         plane = mean_depth + self.offset
         near_plane = plane - self.band
         d = depth_crop.astype(np.float32, copy=True)
-        holes = d <= 0
+        holes = ~(d > 0)  # zero, negative or NaN: no reading
         if holes.any():
             near = dilate(object_crop, self.inpaint_near) & holes
             d[holes & ~near] = plane
@@ -110,8 +111,11 @@ class GraspSelector:
                              iterations=self.iterations).astype(bool)
         allowed = ~blocked
         if self.restrict:
-            allowed &= cv2.erode(obj.view(np.uint8), np.ones((3, 3), np.uint8),
-                                 iterations=self.erode).astype(bool) if self.erode else obj
+            # Close pinholes (pixels without a reading) first, or erosion would eat the object.
+            inside = cv2.morphologyEx(obj.view(np.uint8), cv2.MORPH_CLOSE, self._close)
+            if self.erode:
+                inside = cv2.erode(inside, np.ones((3, 3), np.uint8), iterations=self.erode)
+            allowed &= inside.astype(bool)
         quality = np.where(allowed, maps.quality, 0).astype(np.float32)
         flat = int(np.argmax(quality))
         r, c = divmod(flat, self.size)

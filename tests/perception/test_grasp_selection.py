@@ -133,3 +133,18 @@ def test_no_grasp_below_min_quality_and_reason_given():
     snap = run(frame, flat)
     assert snap.target is not None and snap.grasp is None
     assert "no grasp" in snap.reason
+
+
+def test_pinholes_and_nan_depth_still_give_a_grasp_on_the_object():
+    import dataclasses
+
+    frame = scene(obj_depth=0.45)
+    depth = frame.depth.copy()
+    depth[::7, ::5] = np.nan  # a sensor's scattered missing pixels (NaN from a ROS driver)
+    depth[3::7, 2::5] = 0.0
+    net = Scripted()
+    snap = run(dataclasses.replace(frame, depth=depth), net)
+    assert np.isfinite(net.inputs[0]).all() and (net.inputs[0] > 0).all()
+    assert snap.grasp is not None, snap.reason
+    assert snap.grasp.depth == pytest.approx(0.45, abs=1e-3)
+    assert frame.truth[snap.grasp.pixel] == int(TruthLabel.OBJECT)

@@ -12,12 +12,16 @@ import numpy as np
 
 def depth_edges(depth: np.ndarray, jump_abs: float, jump_rel: float) -> np.ndarray:
     """Pixels where depth jumps to a 4-neighbour by more than ``jump_abs + jump_rel * depth``
-    (either side of the jump is marked). Invalid (0) pixels are edges too."""
-    d = depth
+    (either side of the jump is marked). Pixels without a reading (0 or NaN) are edges too, but
+    do not mark their neighbours: scattered holes must not shatter a surface into pieces."""
+    d = np.nan_to_num(depth, nan=0.0)
+    valid = d > 0
     thr = jump_abs + jump_rel * d
-    edge = d <= 0
-    dx = np.abs(d[:, 1:] - d[:, :-1]) > np.minimum(thr[:, 1:], thr[:, :-1])
-    dy = np.abs(d[1:, :] - d[:-1, :]) > np.minimum(thr[1:, :], thr[:-1, :])
+    edge = ~valid
+    both = valid[:, 1:] & valid[:, :-1]
+    dx = both & (np.abs(d[:, 1:] - d[:, :-1]) > np.minimum(thr[:, 1:], thr[:, :-1]))
+    both = valid[1:, :] & valid[:-1, :]
+    dy = both & (np.abs(d[1:, :] - d[:-1, :]) > np.minimum(thr[1:, :], thr[:-1, :]))
     edge[:, 1:] |= dx
     edge[:, :-1] |= dx
     edge[1:, :] |= dy

@@ -36,6 +36,7 @@ class TargetSelector:
         self.plane_offset = float(plane_offset)
         k = 2 * self.open_px + 1
         self._open = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k)) if self.open_px else None
+        self._pin = np.ones((3, 3), np.uint8)
 
     def _attached(self, m, depth, human, x0, y0, box, mean, fx) -> bool:
         """Some human pixel lies within ``near_m`` of the object in 3-D: laterally within the
@@ -49,6 +50,7 @@ class TargetSelector:
         grown[y0 + box[1] - by0:y0 + box[3] - by0, x0 + box[0] - bx0:x0 + box[2] - bx0] = \
             m[box[1]:box[3], box[0]:box[2]]
         d_obj = depth[y0 + box[1]:y0 + box[3], x0 + box[0]:x0 + box[2]][m[box[1]:box[3], box[0]:box[2]]]
+        d_obj = d_obj[d_obj > 0]
         lo, hi = float(d_obj.min()) - self.near, float(d_obj.max()) + self.near
         # Every 2nd pixel is plenty for "is a hand pixel this near" (and 4x cheaper).
         ring = dilate(np.ascontiguousarray(grown[::2, ::2]), (r + 1) // 2)
@@ -72,20 +74,24 @@ class TargetSelector:
         for cand in candidates:
             x0, y0, x1, y1 = cand.bbox
             d = depth[y0:y1, x0:x1]
-            m = cand.mask[y0:y1, x0:x1] & ~guard[y0:y1, x0:x1] & (d > self.min_depth)
+            free = ~guard[y0:y1, x0:x1]
+            m = cand.mask[y0:y1, x0:x1] & free & (d > self.min_depth)
             if not m.any():
                 reasons.append("only human pixels")
                 continue
             mean = float(d[m].mean())
             m &= d < mean + self.plane_offset
+            # Pinholes (no reading) would make the opening erase the object: close them first.
+            m = cv2.morphologyEx(m.view(np.uint8), cv2.MORPH_CLOSE, self._pin).astype(bool) & free
             if self._open is not None:
                 m = cv2.morphologyEx(m.view(np.uint8), cv2.MORPH_OPEN, self._open).astype(bool)
             m = largest_component(m)
+            measured = m & (d > self.min_depth)
             count = int(m.sum())
-            if count == 0:
+            if not measured.any():
                 reasons.append("only human pixels")
                 continue
-            mean = float(d[m].mean())
+            mean = float(d[measured].mean())
             if mean >= self.max_depth:
                 reasons.append("outside the workspace")
                 continue
@@ -108,8 +114,9 @@ class TargetSelector:
         mean, (x0, y0, x1, y1), m, cand = best
         full = np.zeros((h, w), bool)
         full[y0:y1, x0:x1] = m
-        rows, cols = np.nonzero(m)
-        z = depth[y0:y1, x0:x1][m].astype(np.float64)
+        d = depth[y0:y1, x0:x1]
+        rows, cols = np.nonzero(m & (d > 0))
+        z = d[rows, cols].astype(np.float64)
         pts = deproject(rows + y0, cols + x0, z, frame.K)
         centroid = pts.mean(axis=0)
         box = bbox_of(m)

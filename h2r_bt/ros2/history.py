@@ -15,7 +15,7 @@ import numpy as np
 
 
 class StampedHistory:
-    """The last ``size`` (stamp, value) pairs, stamps non-decreasing (older arrivals dropped)."""
+    """The last ``size`` (stamp, value) pairs, stamps increasing (older arrivals dropped)."""
 
     def __init__(self, size: int):
         self._stamps: deque[float] = deque(maxlen=int(size))
@@ -23,9 +23,13 @@ class StampedHistory:
         self._lock = threading.Lock()
 
     def add(self, stamp: float, value: Any) -> bool:
+        """Append; a stamp equal to the newest replaces it, an older one is dropped (False)."""
         with self._lock:
             if self._stamps and stamp < self._stamps[-1]:
                 return False
+            if self._stamps and stamp == self._stamps[-1]:
+                self._values[-1] = value
+                return True
             self._stamps.append(float(stamp))
             self._values.append(value)
             return True

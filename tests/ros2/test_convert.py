@@ -149,3 +149,21 @@ def test_mask_planes_round_trip():
     assert np.array_equal(convert.image_to_mask(msg), bits)
     with pytest.raises(convert.ConversionError):
         convert.mask_to_image(bits.astype(bool), 0.0)
+
+
+def test_stamped_history():
+    from h2r_bt.ros2.history import StampedHistory
+
+    h = StampedHistory(3)
+    assert h.interpolate(1.0, 0.1) is None and h.nearest(1.0, 0.1) is None
+    for t, v in ((1.0, 0.0), (1.0, 1.0), (2.0, 3.0), (1.5, 9.0)):  # repeat replaces, late drops
+        h.add(t, np.array([v]))
+    assert h.newest()[0] == 2.0
+    assert h.interpolate(1.25, 0.5)[0] == pytest.approx(1.5)       # between (1, 1) and (2, 3)
+    assert h.interpolate(2.5, 1.0) is None                          # newer than every sample
+    assert h.extrapolate(2.5, 1.0)[0] == pytest.approx(4.0)         # continued at 2 per second
+    assert h.extrapolate(3.5, 1.0) is None                          # beyond the tolerance
+    assert h.nearest(2.2, 0.3)[0] == 3.0 and h.nearest(2.5, 0.3) is None
+    for t in (3.0, 4.0, 5.0):
+        h.add(t, np.array([t]))
+    assert h.interpolate(1.0, 0.1) is None                          # fell out of the history

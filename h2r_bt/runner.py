@@ -102,8 +102,7 @@ class Session:
         py_trees.blackboard.Blackboard.clear()
         self.world = HandoverWorld(self.scenario, seed=self.seed, render=render,
                                    robot_overrides=ov.robot,
-                                   sim_overrides=["robot.initial_q=null",
-                                                  f"robot.initial_pose={self.cfg['start_pose']}"])
+                                   sim_overrides=self._sim_overrides())
         steps = max(1, int(round(1.0 / (float(self.cfg["tick_hz"]) * self.world.dt))))
         self.tick_steps = steps
         self.tick_period = steps * self.world.dt
@@ -129,6 +128,11 @@ class Session:
         self.status = Status.INVALID
         self.timed_out = False
         self.wall_s = 0.0
+
+    def _sim_overrides(self) -> list:
+        truth = "true" if self.cfg["render_truth"] else "false"
+        return ["robot.initial_q=null", f"robot.initial_pose={self.cfg['start_pose']}",
+                f"camera.truth={truth}"]
 
     @property
     def timeline(self):

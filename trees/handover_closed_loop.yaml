@@ -21,7 +21,8 @@ params:
                               #    at once when the view changes a little)
   track_window: 3             # frames in the tracker's sliding window
   freeze_m: 0.06              # m, stop re-selecting when the TCP is this close to the grasp
-  max_jump_m: 0.10            # m, ignore a re-selected grasp this far from the current one
+  max_jump_m: 0.05            # m, ignore a re-selected grasp this far from the current one
+  consistency_m: 0.02         # m, ... or one that did not move like the object's centroid
   max_aborts: 3               # aborted attempts before giving up (grasp fail)
   max_recoveries: 2           # recoveries before giving up (safety stop)
 blackboard:
@@ -84,7 +85,9 @@ root:
                       - type: TrackGrasp
                         name: Track
                         params: {window: $track_window, max_position_dev: $outlier_m,
-                                 freeze_distance: $freeze_m, max_jump: $max_jump_m}
+                                 freeze_distance: $freeze_m, max_jump: $max_jump_m,
+                                 consistency: $consistency_m,
+                                 min_clearance: $grasp_clearance_m}
                       - type: MonitorPerception
                         name: Fresh
                         params: {max_age_s: $stale_after_s}

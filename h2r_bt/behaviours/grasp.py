@@ -8,7 +8,7 @@ from py_trees.common import Status
 from h2r_bt.behaviours import keys
 from h2r_bt.registry import register_behaviour
 from h2r_bt.behaviours.base import H2RBehaviour, OutcomeMixin
-from h2r_bt.behaviours.grasp_window import filter_window
+from h2r_bt.behaviours.grasp_window import Grasp, filter_window
 from h2r_bt.behaviours.monitors import gripper_volume, human_clearance
 from h2r_bt.behaviours.perception import fresh_view
 
@@ -94,11 +94,18 @@ class SelectGrasp(H2RBehaviour, OutcomeMixin):
 class TrackGrasp(H2RBehaviour):
     """Closed loop: keep re-selecting the grasp from fresh frames while approaching; freeze late.
 
-    A sliding window of the last ``window`` grasps is filtered as in :class:`SelectGrasp`; an
-    accepted mean replaces ``grasp`` unless it jumps more than ``max_jump`` m (a different grasp
-    on the object, not the object moving). Once the TCP is within ``freeze_distance`` m of the
-    target the grasp is frozen for the rest of the approach (``grasp_frozen``), since the camera
-    nears its blind zone. Always RUNNING: losing perception is MonitorPerception's business.
+    A sliding window of the last ``window`` grasps (and object centroids) is filtered as in
+    :class:`SelectGrasp`. The grasp then follows the mean's *sideways* displacement -- across
+    the current viewing ray; along the ray a surface point moves whenever the camera sees the
+    object from a new angle, and an object moving along the ray is MonitorDeviation's business --
+    keeping its orientation and width. An update is taken only when it is the same grasp on a
+    moved object: its sideways displacement from where tracking started matches the object
+    centroid's within ``consistency`` m in every axis (a re-selection that jumps to another spot
+    of a still object is ignored), it moves at most ``max_jump`` m, and the gripper volume stays
+    ``min_clearance`` m from any person (as in SelectGrasp). Once the TCP is within
+    ``freeze_distance`` m of the grasp it is frozen for the rest of the approach
+    (``grasp_frozen``): the camera nears its blind zone. Always RUNNING: losing perception is
+    MonitorPerception's business.
     """
 
     PARAMS = {
@@ -106,18 +113,25 @@ class TrackGrasp(H2RBehaviour):
         "max_position_dev": (float, 0.07, "outlier threshold per axis (m)"),
         "max_quaternion_dev": (float, 0.2, "outlier threshold per quaternion component"),
         "min_kept": (int, 2, "fewer survivors than this: keep the old grasp"),
-        "max_jump": (float, 0.10, "ignore a new grasp this far from the current one (m)"),
+        "consistency": (float, 0.02, "grasp and object centroid must move alike within this (m)"),
+        "max_jump": (float, 0.05, "ignore a new grasp this far from the current one (m)"),
+        "min_clearance": (float, 0.015, "ignore a new grasp whose gripper volume is nearer a "
+                                        "person than this (m); negative: off"),
         "freeze_distance": (float, 0.06, "freeze the grasp when the TCP is this close (m)"),
         "max_age_s": (float, 0.2, "frames older than this do not count (s)"),
     }
 
-    READS = (keys.PERCEPTION, keys.GRASP, keys.APPROACH)
+    READS = (keys.PERCEPTION, keys.GRASP, keys.APPROACH, keys.ROBOT_STATE)
     WRITES = (keys.GRASP, keys.GRASP_FROZEN)
 
     def start(self) -> None:
+        self.volume = gripper_volume(self.ctx)
         self.window: list = []
+        self.centroids: list = []
         self.last_seq = None
         self.updates = 0
+        self.ignored = 0
+        self.reference = None  # (grasp position, object centroid) when tracking started
         self.write(keys.GRASP_FROZEN, False)
 
     def update(self) -> Status:
@@ -127,22 +141,44 @@ class TrackGrasp(H2RBehaviour):
             return self.say(f"frozen after {self.updates} updates")
         if approach.get("distance", np.inf) < p["freeze_distance"]:
             self.write(keys.GRASP_FROZEN, True)
-            self.timeline.add(self.now(), "grasp_frozen", distance=round(float(approach["distance"]), 4),
-                           updates=self.updates)
+            self.timeline.add(self.now(), "grasp_frozen",
+                              distance=round(float(approach["distance"]), 4), updates=self.updates)
             return self.say(f"frozen after {self.updates} updates")
         view = fresh_view(self, p["max_age_s"])
-        if view is None or view.grasp is None or view.seq == self.last_seq:
-            return self.say(f"tracking ({self.updates} updates)")
+        current = self.read(keys.GRASP)
+        if view is None or view.grasp is None or view.object_centroid is None \
+                or view.seq == self.last_seq or current is None:
+            return self.say(f"tracking ({self.updates} updates, {self.ignored} ignored)")
         self.last_seq = view.seq
+        if self.reference is None:
+            self.reference = (current.position.copy(), view.object_centroid.copy())
         self.window = (self.window + [view.grasp])[-p["window"]:]
+        self.centroids = (self.centroids + [view.object_centroid])[-p["window"]:]
         if len(self.window) < p["window"]:
             return self.say(f"tracking, window {len(self.window)}/{p['window']}")
         result = filter_window(self.window, p["max_position_dev"], p["max_quaternion_dev"],
                                p["min_kept"])
-        current = self.read(keys.GRASP)
-        if result.grasp is not None and (
-                current is None
-                or np.linalg.norm(result.grasp.position - current.position) <= p["max_jump"]):
-            self.write(keys.GRASP, result.grasp)
+        new = None
+        if result.grasp is not None:
+            ray = view.frame.T_base_camera[:3, 2]
+            sideways = np.eye(3) - np.outer(ray, ray)
+            moved_grasp = sideways @ (result.grasp.position - self.reference[0])
+            moved_object = sideways @ (np.mean(self.centroids, axis=0) - self.reference[1])
+            step = sideways @ (result.grasp.position - current.position)
+            if np.max(np.abs(moved_grasp - moved_object)) <= p["consistency"] \
+                    and np.linalg.norm(step) <= p["max_jump"]:
+                new = Grasp(position=current.position + step, R=current.R, width=current.width,
+                            quality=result.grasp.quality, seq=result.grasp.seq,
+                            stamp=result.grasp.stamp)
+        if new is not None and p["min_clearance"] >= 0 and view.human_mask is not None:
+            state = self.state()
+            T_grasp, width = self.motion.grasp_to_tcp(new, state)
+            clearance, _ = human_clearance(view, T_grasp, width, state.T_base_ee, self.volume)
+            if clearance < p["min_clearance"]:
+                new = None
+        if new is None:
+            self.ignored += 1
+        else:
+            self.write(keys.GRASP, new)
             self.updates += 1
-        return self.say(f"tracking ({self.updates} updates)")
+        return self.say(f"tracking ({self.updates} updates, {self.ignored} ignored)")

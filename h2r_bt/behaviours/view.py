@@ -31,6 +31,7 @@ class PerceptionView:
     frame: Optional[Frame] = None
     object_mask: Optional[np.ndarray] = None
     object_box: Optional[tuple] = None  # (x0, y0, x1, y1) pixels, x = column
+    object_centroid: Optional[np.ndarray] = None  # (3,) mean of the object's points, base frame
     body_mask: Optional[np.ndarray] = None
     hand_mask: Optional[np.ndarray] = None
     grasp: Optional[Grasp] = None
@@ -82,6 +83,8 @@ def from_snapshot(snap: Any) -> PerceptionView:
         frame=snap.frame,
         object_mask=target.mask if target is not None else None,
         object_box=tuple(target.bbox) if target is not None else None,
+        object_centroid=(np.array(target.centroid_base, dtype=float)
+                         if target is not None else None),
         body_mask=snap.body_mask,
         hand_mask=snap.hand_mask,
         grasp=_grasp_from(snap.grasp, int(snap.seq), float(snap.frame_stamp)),

@@ -7,6 +7,8 @@ tick_hz: 100                 # tree ticks per second of sim time (the servo's ra
 start_pose: home             # named pose (robot.yaml) the arm starts a session in; the
                              # handover trees start by going home, so starting there means the
                              # arm does not move before an object is detected
+render_truth: false          # the sim's truth segmentation image per frame: only perception
+                             # evaluation needs it (the run's metrics do not); off saves ~15 %
 concurrent:
   pace: 1.0                  # never run sim time faster than this x wall time (perception's
                              # threads need real time to keep up); 0 = as fast as possible

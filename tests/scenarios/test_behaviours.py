@@ -329,23 +329,55 @@ def test_restart_and_recovery_accounting():
     assert resume.status == Status.SUCCESS and bb(keys.OUTCOME) == "safety_stop"
 
 
-def test_track_grasp_follows_then_freezes():
+def _tracked_view(rig, seq, grasp_y, object_y):
+    g = make_grasp([0.45, grasp_y, 0.3], seq=seq, stamp=rig.clock.now())
+    v = view_with(seq, rig.clock.now(), grasp=g)
+    return PerceptionView(**{**v.__dict__, "object_centroid": np.array([0.5, object_y, 0.3])})
+
+
+def test_track_grasp_follows_a_moving_object_then_freezes():
     rig = make_rig()
-    g0 = make_grasp([0.45, 0.0, 0.3])
-    py_trees.blackboard.Blackboard.set("/" + keys.GRASP, g0)
+    py_trees.blackboard.Blackboard.set("/" + keys.GRASP, make_grasp([0.45, 0.0, 0.3]))
     py_trees.blackboard.Blackboard.set("/" + keys.APPROACH, {"distance": 0.3})
     tree = tree_of(rig, TrackGrasp("track", ctx=rig.ctx, window=3))
-    for i in range(6):  # the object drifts 1 cm per frame in y
-        g = make_grasp([0.45, 0.01 * (i + 1), 0.3], seq=i, stamp=rig.clock.now())
-        rig.perception.view = view_with(i, rig.clock.now(), grasp=g)
+    for i in range(7):  # the object (and so its grasp) drifts 1 cm per frame in y
+        rig.perception.view = _tracked_view(rig, i, 0.01 * i, 0.01 * i)
         tree.tick()
         rig.step()
     assert np.isclose(bb(keys.GRASP).position[1], 0.05)  # mean of the last 3: 4, 5, 6 cm
     py_trees.blackboard.Blackboard.set("/" + keys.APPROACH, {"distance": 0.05})
-    for i in range(6, 10):
-        g = make_grasp([0.45, 0.2, 0.3], seq=i, stamp=rig.clock.now())
-        rig.perception.view = view_with(i, rig.clock.now(), grasp=g)
+    for i in range(7, 11):
+        rig.perception.view = _tracked_view(rig, i, 0.2, 0.2)
         tree.tick()
         rig.step()
     assert bb(keys.GRASP_FROZEN) is True
     assert np.isclose(bb(keys.GRASP).position[1], 0.05)
+
+
+def test_track_grasp_ignores_a_jump_to_another_spot_of_a_still_object():
+    rig = make_rig()
+    py_trees.blackboard.Blackboard.set("/" + keys.GRASP, make_grasp([0.45, 0.0, 0.3]))
+    py_trees.blackboard.Blackboard.set("/" + keys.APPROACH, {"distance": 0.3})
+    tree = tree_of(rig, TrackGrasp("track", ctx=rig.ctx, window=3))
+    for i in range(8):  # re-selection lands 4 cm to the side; the object did not move
+        rig.perception.view = _tracked_view(rig, i, 0.0 if i == 0 else 0.04, 0.0)
+        tree.tick()
+        rig.step()
+    assert np.isclose(bb(keys.GRASP).position[1], 0.0)
+
+
+def test_select_grasp_refuses_a_grasp_next_to_a_person():
+    rig = make_rig()
+    tree = tree_of(rig, SelectGrasp("select", ctx=rig.ctx, timeout_s=1.0))
+    hand = _human_at(slice(20, 28), slice(30, 36))  # around the grasp pixel (32, 24)
+    for i in range(40):
+        g = make_grasp([0.45, 0.0, 0.3], seq=i, stamp=rig.clock.now())
+        rig.perception.view = view_with(i, rig.clock.now(), grasp=g, human=hand)
+        tree.tick()
+        if tree.root.status != Status.RUNNING:
+            break
+        rig.step()
+    assert tree.root.status == Status.FAILURE
+    assert bb(keys.OUTCOME) == "detection_fail"
+    rejected = rig.timeline.all("grasp_window_rejected")
+    assert rejected and "from a person" in rejected[0]["reason"]

@@ -97,7 +97,7 @@ grasp:
   surface_window: 2          # px half-window: grasp depth = median of object depth around the pixel
   weights: null              # GG-CNN weights file (null: the shipped ones, see ggcnn.yaml)
   backend: fastest           # GG-CNN backend: fastest (timed here) | auto | onnxruntime | opencv | torch
-  fastest_candidates: [onnxruntime, opencv, torch]   # tried by 'fastest' (each must match torch)
+  fastest_candidates: [onnxruntime, opencv, torch_cl, torch]   # tried by 'fastest' (each must match torch)
   fastest_trials: 5          # timed predictions per backend
   threads: 1                 # GG-CNN intra-op threads (layer 1 runs beside it on the other core)
 

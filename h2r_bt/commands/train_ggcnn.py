@@ -17,6 +17,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--out", required=True, help="weights file to write (a .json card goes beside it)")
     parser.add_argument("--epochs", type=int, default=None, help="epochs (default: ggcnn.yaml train.epochs)")
     parser.add_argument("--seed", type=int, default=None, help="training seed (default: train.seed)")
+    parser.add_argument("--init", default=None, help="start from these weights (fine-tune) instead of random")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                         help="override ggcnn.yaml, e.g. --set data.train_count=500")
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
@@ -33,7 +34,8 @@ def main(args) -> int:
 
     command = "h2r " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:2] == [NAME] else ""
     card = train(cfg, out, epochs=args.epochs, seed=args.seed, command=command or f"h2r {NAME} --out {out}",
-                 quiet=args.quiet, log=lambda s: print(s, flush=True))
+                 quiet=args.quiet, log=lambda s: print(s, flush=True),
+                 init=Path(args.init) if args.init else None)
     h = card.get("heldout", {})
     print(f"wrote {out} ({card['parameters']} params); held-out Cornell accuracy "
           f"{h.get('accuracy', float('nan')):.1f}% on {h.get('n', 0)} images; "

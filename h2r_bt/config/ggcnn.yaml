@@ -75,6 +75,7 @@ train:
   batch_size: 8
   learning_rate: 0.002
   crop: 144                       # px, random training crops (multiple of 12) around the object
+  context_crops: 0.0              # fraction of crops placed anywhere (clutter/edge negatives), else on the object
   rotate: true                    # random rotation augmentation
   zoom: [0.8, 1.25]               # random zoom (scale) factor, log-uniform
   noise_sigma: 0.002              # m, extra Gaussian noise on the input

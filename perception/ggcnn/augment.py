@@ -43,10 +43,17 @@ def warp_rects(rects: np.ndarray, M: np.ndarray, scale: float, rot: float, flip:
 
 
 def augment(depth_rel: np.ndarray, rects: np.ndarray, rng, crop: int, zoom, rotate: bool, noise_sigma: float,
-            clip: float = 1.0, width_scale: float = 150.0):
-    """One training example: (input 1xCxC, targets 4x1xCxC) as float32 arrays."""
+            clip: float = 1.0, width_scale: float = 150.0, context: float = 0.0):
+    """One training example: (input 1xCxC, targets 4x1xCxC) as float32 arrays.
+
+    The crop is centred near the object, or with probability ``context`` anywhere in the image,
+    so the network also sees clutter, bumps and edges without an object (negatives).
+    """
     S = depth_rel.shape[0]
-    centre = rects[:, :2].mean(0) if len(rects) else np.array([S / 2, S / 2])
+    if context > 0 and rng.random() < context:
+        centre = rng.uniform(crop / 4, S - crop / 4, 2)
+    else:
+        centre = rects[:, :2].mean(0) if len(rects) else np.array([S / 2, S / 2])
     rot = rng.uniform(-math.pi, math.pi) if rotate else 0.0
     scale = math.exp(rng.uniform(math.log(zoom[0]), math.log(zoom[1])))
     jitter = rng.uniform(-crop / 5, crop / 5, 2)

@@ -8,6 +8,7 @@ and are only used when they match torch within the configured tolerance.
 from __future__ import annotations
 
 import io
+import warnings
 
 import numpy as np
 import torch
@@ -74,7 +75,8 @@ def export_onnx(net: torch.nn.Module, size: int, opset: int) -> bytes:
     """The network (heads fused) as ONNX bytes: input ``depth`` [1,1,S,S], output ``maps`` [1,4,S,S]."""
     buf = io.BytesIO()
     dummy = torch.zeros(1, 1, size, size)
-    with torch.no_grad():
+    with torch.no_grad(), warnings.catch_warnings():
+        warnings.simplefilter("ignore")
         torch.onnx.export(FusedHeads(net).eval(), (dummy,), buf, input_names=["depth"],
                           output_names=["maps"], opset_version=opset, dynamo=False)
     return buf.getvalue()

@@ -64,7 +64,7 @@ def make_batch(split, idx, rng, tcfg: dict, cfg: dict):
         r = split.rects[split.offsets[i]: split.offsets[i + 1]]
         x, y = augment(split.depth[i], r, rng, int(tcfg["crop"]), tcfg["zoom"], bool(tcfg["rotate"]),
                        float(tcfg["noise_sigma"]), float(cfg["preprocess"]["clip"]),
-                       float(cfg["model"]["width_scale"]))
+                       float(cfg["model"]["width_scale"]), float(tcfg.get("context_crops", 0.0)))
         xs.append(x)
         ys.append(y)
     y = np.stack(ys, 1)  # 4, B, 1, C, C
@@ -72,7 +72,8 @@ def make_batch(split, idx, rng, tcfg: dict, cfg: dict):
 
 
 def train(cfg: dict, out: Path, epochs: int | None = None, seed: int | None = None, command: str = "",
-          quiet: bool = False, max_steps: int | None = None, train_split=None, log=None) -> dict:
+          quiet: bool = False, max_steps: int | None = None, train_split=None, log=None,
+          init: Path | None = None) -> dict:
     """Train, evaluate on the held-out split, write ``out`` and ``out.json``; returns the card."""
     tcfg = cfg["train"]
     epochs = int(tcfg["epochs"] if epochs is None else epochs)
@@ -85,7 +86,13 @@ def train(cfg: dict, out: Path, epochs: int | None = None, seed: int | None = No
     val = ensure_split(cfg, "val", quiet=quiet) if train_split is None else None
     t_data = time.time() - t0
     arch = cfg["model"]["arch"]
-    net = build(arch).to(memory_format=torch.channels_last)  # ~4x faster convolutions on CPU
+    net = build(arch)
+    if init is not None:  # fine-tune: start from existing weights (ours or converted originals)
+        from perception.ggcnn.weights import load_network
+
+        net, init_meta = load_network(init)
+        arch = init_meta["arch"]
+    net = net.to(memory_format=torch.channels_last)  # ~4x faster convolutions on CPU
     opt = torch.optim.Adam(net.parameters(), lr=float(tcfg["learning_rate"]))
     bs = int(tcfg["batch_size"])
     steps_per_epoch = math.ceil(len(tr) / bs)
@@ -129,6 +136,8 @@ def train(cfg: dict, out: Path, epochs: int | None = None, seed: int | None = No
         "seed": seed,
         "epochs": epochs,
         "steps": step,
+        "init": str(init) if init is not None else None,
+        "train_config": dict(tcfg),
         "data": {n: dict(zip(("seed", "count", "families"), split_spec(cfg, n))) for n in ("train", "val", "test")},
         "history": history,
         "time_s": {"data": round(t_data, 1), "train": round(t_train, 1)},

@@ -148,3 +148,41 @@ def test_pinholes_and_nan_depth_still_give_a_grasp_on_the_object():
     assert snap.grasp is not None, snap.reason
     assert snap.grasp.depth == pytest.approx(0.45, abs=1e-3)
     assert frame.truth[snap.grasp.pixel] == int(TruthLabel.OBJECT)
+
+
+def test_real_workers_keep_running_when_one_raises_in_concurrent_mode():
+    import dataclasses
+    import time
+
+    from h2r_bt.clock import WallClock
+    from perception.build import build_modules
+
+    cfg = load_perception_config()
+    real = build_modules(cfg, predict=Scripted())
+
+    def flaky_body(frame):
+        if frame.seq % 2:
+            raise MemoryError("simulated crash")
+        return real["body"](frame)
+
+    clock = WallClock()
+    pipe = build_pipeline(cfg, clock=clock, mode="concurrent",
+                          modules={**real, "body": flaky_body})
+    base = scene()
+    seen = {}
+    with pipe:
+        for seq in range(6):
+            pipe.submit(dataclasses.replace(base, seq=seq, stamp=clock.now()))
+            deadline = time.monotonic() + 5
+            while pipe.snapshot().slots["grasp"].seq != seq and time.monotonic() < deadline:
+                time.sleep(0.002)
+            seen[seq] = pipe.snapshot()
+        assert all(w.alive for w in pipe.workers.values())
+    for seq, snap in seen.items():
+        assert snap.seq == seq
+        if seq % 2:
+            assert snap.errors["body"] == "MemoryError: simulated crash"
+            assert snap.grasp is None and "no body result" in snap.errors["grasp"]
+            assert snap.hand_mask is not None and snap.candidates
+        else:
+            assert snap.errors == {} and snap.grasp is not None

@@ -100,7 +100,7 @@ def served(cfg, nodes, request):
     thread.join(5)
 
 
-def test_bridge_serves_state_camera_clock_and_takes_commands(served):
+def test_bridge_serves_state_camera_clock_and_takes_commands(served, cfg):
     world, bridge, robot, camera, clock = served
     wait_until(lambda: robot.has_state() and camera.latest() is not None and clock.now() > 0.1)
     s = wait_until(lambda: (s := robot.state()).error is not None and s)   # latched, own topic
@@ -126,7 +126,10 @@ def test_bridge_serves_state_camera_clock_and_takes_commands(served):
     # T_base_camera by FK of the joint states interpolated at the frame's stamp = the world's
     truth = world.camera.by_stamp[round(frame.stamp, 6)]
     assert np.array_equal(frame.rgb, truth.rgb)
-    assert np.allclose(frame.T_base_camera, truth.T_base_camera, atol=1e-6)
+    # (exact unless a lagging joint-state stream made a frame take the extrapolated fallback,
+    # which is off by at most speed x the velocity change inside pose.tolerance_s)
+    atol = 1e-6 if camera.pose_fallbacks == 0 else 0.5 * cfg["camera"]["pose"]["tolerance_s"]
+    assert np.allclose(frame.T_base_camera, truth.T_base_camera, atol=atol)
     assert frame.T_base_camera[0, 3] > 0
 
     timeouts = bridge.counts["command_timeouts"]

@@ -10,8 +10,13 @@ Pieces (one job each):
 - :mod:`.robot`: :class:`Ros2Robot` (joint states, errors, wrench in; velocity/gripper out;
   recovery service; a stale-state watchdog);
 - :mod:`.clock`: :class:`Ros2Clock` (the node clock, ``use_sim_time`` aware);
+- :mod:`.ports`: wiring the three ports on one node from the config;
 - :mod:`.sim_bridge`: the MuJoCo world behind the same topics (``h2r ros sim``);
-- :mod:`.ports`: wiring the three ports on one node from the config (``h2r ros run``).
+- :mod:`.run`: a tree on the ROS ports (``h2r ros run``);
+- :mod:`.perception_node`, :mod:`.perception_wire`, :mod:`.perception_remote`: perception
+  workers on another machine (``h2r ros perceive``) and the executive's source reading them;
+- :mod:`.history`: stamped histories ("the joint positions at this frame's stamp");
+- :mod:`.cli`: the ``h2r ros`` subcommands (:mod:`h2r_bt.commands.ros` parses them).
 
 Topics, message types and how to connect a real Panda: ``h2r_bt/ros2/README.md``.
 """

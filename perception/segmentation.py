@@ -59,15 +59,10 @@ class Desk:
         m = self.margin
         z = depth * (T[2, 0] * u + T[2, 1] * v + T[2, 2]) + T[2, 3]
         floor = (np.abs(z - self.floor_z) <= m) & (depth > 0)
-        out = np.abs(z - self.z) <= m
-        rows, cols = np.nonzero(out)  # x, y only where the height fits (a few pixels)
-        if rows.size:
-            d, uu, vv = depth[rows, cols], u[0, cols], v[rows, 0]
-            x = d * (T[0, 0] * uu + T[0, 1] * vv + T[0, 2]) + T[0, 3]
-            y = d * (T[1, 0] * uu + T[1, 1] * vv + T[1, 2]) + T[1, 3]
-            inside = ((x >= self.x[0] - m) & (x <= self.x[1] + m)
-                      & (y >= self.y[0] - m) & (y <= self.y[1] + m))
-            out[rows[~inside], cols[~inside]] = False
+        x = depth * (T[0, 0] * u + T[0, 1] * v + T[0, 2]) + T[0, 3]
+        y = depth * (T[1, 0] * u + T[1, 1] * v + T[1, 2]) + T[1, 3]
+        out = ((np.abs(z - self.z) <= m) & (x >= self.x[0] - m) & (x <= self.x[1] + m)
+               & (y >= self.y[0] - m) & (y <= self.y[1] + m))
         return out | floor
 
 
@@ -128,9 +123,9 @@ class SkinHandSegmenter:
         weak = usable & (m2 <= self.weak2)
         # Specular highlights on skin wash the chroma out (the red channel clips): bright pixels
         # get their own chroma model, kept apart from white and yellow objects.
-        bright = usable & (luma >= self.highlight_luma)
+        bright = usable & (luma >= self.highlight_luma) & ~weak
         if bright.any():
-            weak |= bright & (self.highlight.distance2(ycc) <= self.highlight2)
+            weak[bright] = self.highlight.distance2(ycc[bright]) <= self.highlight2
         n, labels, stats, _ = cv2.connectedComponentsWithStats(weak.view(np.uint8), connectivity=8)
         keep = np.bincount(labels[usable & (m2 <= self.strong2)], minlength=n) > 0
         keep[0] = False

@@ -10,8 +10,8 @@ timed), then fed to the concurrent pipeline on the wall clock:
   minus its capture stamp. Goal: median <= 33 ms.
 - ``saturated``: a new frame is always waiting, so every worker runs as fast as it can: its
   throughput (results per second). Goal: every worker >= 30 fps.
-- ``camera_rate_serial_layers``: as ``camera_rate`` with ``pipeline.overlap_layers: false``
-  (one frame through both layers at a time, GG-CNN on both cores): the latency trade-off.
+- ``camera_rate_alternative``: as ``camera_rate`` with the other ``pipeline.overlap_layers``
+  setting (overlapped layers, GG-CNN on one core, by default): the latency trade-off.
 - ``lockstep``: each module alone on one thread, compute time per frame (median, p99).
 - ``quality``: masks and target against the sim's truth over the built-in scenarios: IoU,
   recall, and recall of human pixels within 5 cm of the object (goal >= 0.99), per method.
@@ -206,8 +206,8 @@ def main(argv=None) -> int:
     ap.add_argument("--perception-set", dest="pset", action="append", default=[],
                     help="perception.yaml override (e.g. grasp.weights=FILE)")
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--serial-grasp-threads", type=int, default=2,
-                    help="GG-CNN threads for the run without layer overlap")
+    ap.add_argument("--alt-grasp-threads", type=int, default=1,
+                    help="GG-CNN threads for the run with the other overlap_layers setting")
     ap.add_argument("--quality-frames", type=int, default=3,
                     help="frames per scenario for the truth comparison (0: skip)")
     args = ap.parse_args(argv)
@@ -227,11 +227,14 @@ def main(argv=None) -> int:
         "camera_rate": run_concurrent(cfg, frames, args.seconds, 1 / 30),
         "saturated": run_concurrent(cfg, frames, args.seconds, 0.0),
     }
-    serial = load_perception_config(args.pset + ["pipeline.overlap_layers=false",
-                                                  f"grasp.threads={args.serial_grasp_threads}"])
-    result["camera_rate_serial_layers"] = run_concurrent(serial, frames, args.seconds, 1 / 30)
-    result["camera_rate_serial_layers"]["config"] = {
-        "pipeline.overlap_layers": False, "grasp.threads": args.serial_grasp_threads}
+    other = not cfg["pipeline"]["overlap_layers"]
+    alt = load_perception_config(args.pset + [f"pipeline.overlap_layers={str(other).lower()}",
+                                              f"grasp.threads={args.alt_grasp_threads}"])
+    result["camera_rate_alternative"] = run_concurrent(alt, frames, args.seconds, 1 / 30)
+    result["camera_rate_alternative"]["config"] = {
+        "pipeline.overlap_layers": other, "grasp.threads": args.alt_grasp_threads}
+    result["config"] = {"pipeline.overlap_layers": cfg["pipeline"]["overlap_layers"],
+                        "grasp.threads": cfg["grasp"]["threads"]}
     if args.quality_frames > 0:
         result["quality"] = run_quality(cfg, EVAL_SCENARIOS, args.quality_frames, args.seed)
     try:
@@ -255,8 +258,8 @@ def main(argv=None) -> int:
     out.write_text(json.dumps(result, indent=1))
     print(json.dumps({"saturated_fps": {k: v["fps"] for k, v in sat.items()},
                       "end_to_end_ms": result["camera_rate"]["end_to_end_ms"],
-                      "end_to_end_ms_serial_layers":
-                          result["camera_rate_serial_layers"]["end_to_end_ms"],
+                      "end_to_end_ms_alternative":
+                          result["camera_rate_alternative"]["end_to_end_ms"],
                       "lockstep_compute_ms": {k: v.get("median") for k, v in
                                               result["lockstep"]["compute_ms"].items()},
                       "quality": result.get("quality", {}).get("methods"),

@@ -7,8 +7,10 @@ pipeline:
   max_age_s: 0.2             # a result whose frame is older than this is stale (the arm stops)
   history: 8                 # frames whose layer-1 results are kept while their layer completes
   feeder_poll_s: 0.002       # feed_from(camera): how often to look for a new frame
-  overlap_layers: true       # layer 1 takes the next frame while grasp selection runs (throughput);
-                             # false: one frame at a time through both layers (latency)
+  # true: layer 1 takes the next frame while grasp selection runs (more layer-1 results, but the
+  # snapshot only shows grasp-complete frames and the cores are shared: higher latency);
+  # false: one frame at a time through both layers, GG-CNN gets both cores (lower latency).
+  overlap_layers: false
   opencv_threads: 1          # cv2.setNumThreads for the worker threads (they already run in parallel)
 
 detection:
@@ -99,7 +101,7 @@ grasp:
   backend: fastest           # GG-CNN backend: fastest (timed here) | auto | onnxruntime | opencv | torch
   fastest_candidates: [onnxruntime, opencv, torch_cl, torch]   # tried by 'fastest' (each must match torch)
   fastest_trials: 5          # timed predictions per backend
-  threads: 1                 # GG-CNN intra-op threads (layer 1 runs beside it on the other core)
+  threads: 2                 # GG-CNN intra-op threads (with overlap_layers false nothing else runs then)
 
 perceive:                    # h2r perceive defaults
   start_s: 0.3               # first frame this long after the person has presented (arrive ends)

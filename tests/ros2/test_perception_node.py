@@ -21,19 +21,11 @@ from h2r_bt.ros2.perception_node import PerceptionNode
 from h2r_bt.ros2.perception_remote import Ros2Perception
 from h2r_bt.ros2.perception_wire import pack_masks, snapshot_from_wire, snapshot_to_json
 from perception.build import build_pipeline
-from perception.ggcnn.postprocess import GraspMaps
 
+from ros2_helpers import centre_predict as predict
 from ros2_helpers import wait_until
 
 H, W = 240, 320  # small, but large enough for the 5 px human margin to leave room
-
-
-def predict(depth):
-    """Stand-in for GG-CNN: quality peaks at the crop centre, angle 0, 30 px wide."""
-    r, c = np.mgrid[0:depth.shape[0], 0:depth.shape[1]]
-    d2 = (r - depth.shape[0] / 2) ** 2 + (c - depth.shape[1] / 2) ** 2
-    q = np.exp(-d2 / (2 * 20.0 ** 2)).astype(np.float32)
-    return GraspMaps(quality=q, angle=np.zeros_like(q), width_px=np.full_like(q, 30.0))
 
 
 def scene(stamp):

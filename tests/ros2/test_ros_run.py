@@ -8,15 +8,9 @@ import numpy as np
 from h2r_bt.config import load_config
 from h2r_bt.ros2.run import RosRun
 from perception.build import build_pipeline
-from perception.ggcnn.postprocess import GraspMaps
+from ros2_helpers import centre_predict
 
 TREE = Path(__file__).parent / "trees" / "to_start.yaml"
-
-
-def flat_predict(depth):
-    """Stand-in for the GG-CNN weights (not needed by this tree, which never grasps)."""
-    z = np.zeros_like(depth)
-    return GraspMaps(quality=z + 0.5, angle=z, width_px=z + 30.0)
 
 
 def test_tree_moves_the_sim_arm_over_ros(cfg, sim_world):
@@ -24,7 +18,7 @@ def test_tree_moves_the_sim_arm_over_ros(cfg, sim_world):
     cfg["sim"]["real_time_factor"] = 3.0   # the tree ticks on /clock and keeps up
     made = sim_world()
     run = RosRun(TREE, cfg, pipeline_factory=lambda clock, robot_cfg, pcfg: build_pipeline(
-        pcfg, clock=clock, mode="concurrent", robot_cfg=robot_cfg, predict=flat_predict))
+        pcfg, clock=clock, mode="concurrent", robot_cfg=robot_cfg, predict=centre_predict))
     result = run.run(max_time=20.0)
     assert result["outcome"] == "success", result
     assert result["node_errors"] == [] and not result["timed_out"]

@@ -21,7 +21,7 @@ from h2r_bt.clock import WallClock
 from h2r_bt.config import load_config
 from perception.detection import make_detector
 from perception.grasp import GraspSelector
-from perception.segmentation import make_segmenters
+from perception.segmentation import Desk, make_segmenters
 from perception.target import TargetSelector
 from perception.workers import PerceptionPipeline
 
@@ -75,7 +75,7 @@ def build_modules(cfg: dict, robot_cfg: Optional[dict] = None,
     """The four worker functions: detection, body, hand (frame -> result), grasp (LayerInput)."""
     robot_cfg = robot_cfg or load_config("robot")
     threads = int(cfg["pipeline"]["opencv_threads"])
-    detection = make_detector(cfg["detection"], threads)
+    detection = make_detector(cfg["detection"], threads, Desk(cfg["segmentation"]["desk"]))
     body, hand = make_segmenters(cfg["segmentation"], threads)
     if predict is None:
         predict = load_grasp_net(cfg["grasp"]).predict

@@ -4,7 +4,7 @@ Two backends, chosen by ``detection.backend`` in ``perception.yaml``:
 
 - :class:`DepthDetector` (default, no weights, object-independent): splits the depth image into
   regions at depth steps and returns the regions inside the workspace (mean depth below
-  ``workspace_max_depth``, zero and far pixels ignored), nearest first. A region may still
+  ``workspace_max_depth``, zero and far pixels and the desk top ignored), nearest first. A region may still
   contain the hand that holds the object: the grasp layer removes human pixels (both
   segmentation masks), re-measures the mean depth and keeps the nearest candidate that is
   attached to a person's hand (:mod:`perception.target`) — the paper's "mean depth of the box,
@@ -28,8 +28,9 @@ from perception.types import Candidate, Detections, frozen
 class DepthDetector:
     """Nearest depth regions in the workspace (see module docstring)."""
 
-    def __init__(self, cfg: dict):
+    def __init__(self, cfg: dict, desk=None):
         d = cfg["depth"]
+        self.desk = desk
         self.step = int(d["step"])
         self.jump_abs = float(d["jump_abs"])
         self.jump_rel = float(d["jump_rel"])
@@ -43,6 +44,8 @@ class DepthDetector:
         depth = np.ascontiguousarray(frame.depth[::s, ::s], dtype=np.float32)
         fx = float(frame.K[0, 0]) / s
         valid = (depth > self.min_depth) & (depth < self.max_depth)
+        if self.desk is not None:  # the desk top is never the handover object
+            valid &= ~self.desk.mask(depth, frame.K, frame.T_base_camera, s)
         fg = valid & ~depth_edges(depth, self.jump_abs, self.jump_rel)
         n, labels, stats, _ = cv2.connectedComponentsWithStats(fg.view(np.uint8), connectivity=4)
         if n <= 1:
@@ -156,10 +159,12 @@ class OnnxDetector:
         return Detections(tuple(out), "onnx")
 
 
-def make_detector(cfg: dict, threads: int = 1):
+def make_detector(cfg: dict, threads: int = 1, desk=None):
+    """The configured detector; ``desk`` (:class:`perception.segmentation.Desk`) is ignored by
+    the depth backend."""
     backend = cfg["backend"]
     if backend == "depth":
-        return DepthDetector(cfg)
+        return DepthDetector(cfg, desk)
     if backend == "onnx":
         return OnnxDetector(cfg, threads)
     raise H2RError(f"detection.backend must be depth or onnx, not {backend!r}")

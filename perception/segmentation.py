@@ -8,8 +8,8 @@
   skin at the same depth (within ``depth_grow_m``) join too.
 - :class:`LayerBodySegmenter` (the person behind and around the object): the depth layer
   behind the handover area (from ``seed_behind_m`` behind the nearest things — the object and
-  the hand — but at least ``seed_min_depth``, up to ``seed_max_depth``: torso, head, far arm)
-  is person; a colour histogram (fine chroma, coarse luma) learned from that layer, in this very
+  the hand — within ``seed_min_depth``..``seed_start_max``, up to ``seed_max_depth``: torso,
+  head, far arm) is person; a colour histogram (fine chroma, coarse luma) learned from that layer, in this very
   frame, finds the same clothing and skin nearer to the camera (the arm, the sleeve, the hand) where it connects to the
   layer in the image. No fixed colours, so it is independent of the skin model.
 - :class:`OnnxSegmenter`: a user-trained network (RefineNet/PSPNet-like) exported to ONNX.
@@ -148,6 +148,7 @@ class LayerBodySegmenter:
         self.step = int(step)
         self.desk = desk
         self.seed_min = float(cfg["seed_min_depth"])
+        self.seed_start_max = float(cfg["seed_start_max"])
         self.seed_behind = float(cfg["seed_behind_m"])
         self.near_pct = float(cfg["near_percentile"])
         self.seed_max = float(cfg["seed_max_depth"])
@@ -166,11 +167,12 @@ class LayerBodySegmenter:
         valid = (depth > self.min_depth) & (depth < self.seed_max)
         valid &= ~self.desk.mask(depth, frame.K, frame.T_base_camera, s)
         # The person's layer starts seed_behind_m behind the nearest things (the object and the
-        # hand holding it), so it follows the camera as the arm approaches.
-        seed_min = self.seed_min
+        # hand holding it), so it follows the camera as the arm approaches — but never farther
+        # than seed_start_max: with nothing in front, the nearest thing is the person.
+        seed_min = self.seed_start_max
         if valid.any():
-            seed_min = max(seed_min, float(np.percentile(depth[valid], self.near_pct))
-                           + self.seed_behind)
+            near = float(np.percentile(depth[valid], self.near_pct)) + self.seed_behind
+            seed_min = min(self.seed_start_max, max(self.seed_min, near))
         layer = valid & (depth >= seed_min)
         # Seed layer = large connected parts of the far layer (a person, not a speck).
         n, labels, stats, _ = cv2.connectedComponentsWithStats(layer.view(np.uint8), connectivity=8)

@@ -66,7 +66,8 @@ segmentation:
     min_depth: 0.12          # m, nearer readings are ignored (blind zone, the robot's fingers)
     seed_behind_m: 0.2       # m, the person's layer starts this far behind the nearest things
     near_percentile: 2       #    (this percentile of the valid depths: object and hand) ...
-    seed_min_depth: 0.3      # m, ... but not nearer than this
+    seed_min_depth: 0.3      # m, ... but not nearer than this ...
+    seed_start_max: 0.62     # m, ... nor farther (nothing in front: the nearest thing is the person)
     seed_max_depth: 1.5      # m, ... and ends here (regions of at least seed_min_area_m2)
     seed_min_area_m2: 0.001  # about 3 x 3 cm (specks of other things are not a person)
     chroma_bins: 32          # colour histogram of the layer: Cr/Cb bins per axis ...

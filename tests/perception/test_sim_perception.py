@@ -49,6 +49,21 @@ def test_nothing_is_detected_without_an_offered_object(pipe, case):
     assert snap.reason
 
 
+@pytest.mark.parametrize("name", ["empty-hand", "static-pinch"])
+def test_a_person_is_never_a_target_even_with_nothing_in_front(pipe, name):
+    """Regression: hands still lowered (nothing held up in front), the person is the nearest
+    thing in view; the body layer must still cover their shirt, and no part of them may become
+    the target."""
+    frame = sim_frames.frames(name, ("human.arrive.duration=1.0",), start=0.05)[0]
+    snap = pipe.process(frame)
+    if name == "empty-hand":
+        assert snap.target is None, snap.target.bbox
+    elif snap.target is not None:
+        score = object_scores(snap.target.mask, frame)
+        assert score["precision"] > 0.97 and score["human_overlap"] == 0, score
+    assert human_scores(snap.human_mask, frame)["recall"] > 0.95
+
+
 @pytest.mark.parametrize("mode", sim_frames.MODES)
 def test_human_pixels_near_the_object_are_found(pipe, mode):
     frame = sim_frames.one(mode)

@@ -27,7 +27,7 @@ import torch  # noqa: E402
 
 from h2r_bt.config import load_config  # noqa: E402
 from perception.ggcnn.backends import BACKENDS, make_backend, max_difference  # noqa: E402
-from perception.ggcnn.inference import GraspNet, default_weights_path  # noqa: E402
+from perception.ggcnn.inference import GraspNet, default_weights_path, normalise  # noqa: E402
 
 
 def _stats(ts):
@@ -55,8 +55,8 @@ def main() -> int:
 
     split = ensure_split(cfg, "test", quiet=True)
     depth = split.depth_m(0)
-    probe = np.clip(depth - depth.mean(), -1, 1)[None, None].astype(np.float32)
     ref_net = GraspNet.load(weights, backend="torch", cfg=cfg)
+    probe = normalise(depth, float(cfg["preprocess"]["clip"]), ref_net.input_scale)[None, None]
     ref = ref_net.backend(probe)
     results = {}
     for name in BACKENDS:
@@ -98,7 +98,7 @@ def main() -> int:
     if not args.no_accuracy:
         from perception.ggcnn.evaluate import evaluate
 
-        report["heldout"] = evaluate(ref_net.net, split, cfg)
+        report["heldout"] = evaluate(ref_net.net, split, cfg, input_scale=ref_net.input_scale)
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(json.dumps(report, indent=2) + "\n")
     print(json.dumps({k: (v["forward"]["median_ms"] if "forward" in v else v) for k, v in results.items()}))

@@ -8,7 +8,11 @@ model:
   width_scale: 150.0              # px: the width head predicts width_px / width_scale
 
 preprocess:
-  clip: 1.0                       # m: input = clip(depth - mean(depth), -clip, +clip)  (GG-CNN)
+  # input = clip((depth - mean(depth)) * scale, -clip, +clip). GG-CNN used scale 1 (metres); our
+  # weights use 5 (a +-0.2 m window, O(1) inputs: much faster training). The scale a network
+  # was trained with is stored in its weights file and wins over this value.
+  scale: 5.0
+  clip: 1.0
   inpaint_radius: 1               # px, cv2.inpaint radius for holes (NaN / 0 depth)
 
 postprocess:
@@ -75,6 +79,7 @@ train:
   batch_size: 8
   learning_rate: 0.002
   crop: 144                       # px, random training crops (multiple of 12) around the object
+  positive_weight: 1.0            # angle/width MSE weight on grasp pixels (1 = the paper's plain MSE)
   context_crops: 0.0              # fraction of crops placed anywhere (clutter/edge negatives), else on the object
   rotate: true                    # random rotation augmentation
   zoom: [0.8, 1.25]               # random zoom (scale) factor, log-uniform

@@ -43,7 +43,7 @@ def warp_rects(rects: np.ndarray, M: np.ndarray, scale: float, rot: float, flip:
 
 
 def augment(depth_rel: np.ndarray, rects: np.ndarray, rng, crop: int, zoom, rotate: bool, noise_sigma: float,
-            clip: float = 1.0, width_scale: float = 150.0, context: float = 0.0):
+            clip: float = 1.0, width_scale: float = 150.0, context: float = 0.0, scale_in: float = 1.0):
     """One training example: (input 1xCxC, targets 4x1xCxC) as float32 arrays.
 
     The crop is centred near the object, or with probability ``context`` anywhere in the image,
@@ -67,7 +67,7 @@ def augment(depth_rel: np.ndarray, rects: np.ndarray, rng, crop: int, zoom, rota
     r = warp_rects(rects, M, scale, rot, flip, crop)
     if noise_sigma > 0:
         d = d + rng.standard_normal(d.shape).astype(np.float32) * noise_sigma * rng.random()
-    x = np.clip(d - d.mean(), -clip, clip).astype(np.float32)
+    x = np.clip((d - d.mean()) * scale_in, -clip, clip).astype(np.float32)
     q, a, w = paint_fast((crop, crop), r)
     y = np.stack([q, np.cos(2 * a), np.sin(2 * a), np.clip(w, 0, width_scale) / width_scale])
     return x[None], y[:, None].astype(np.float32)

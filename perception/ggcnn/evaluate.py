@@ -14,8 +14,13 @@ from perception.ggcnn.grasp import cornell_match
 from perception.ggcnn.postprocess import detect_grasps, post_process
 
 
-def evaluate(net: torch.nn.Module, split, cfg: dict, indices=None, batch: int = 8) -> dict:
-    """Cornell accuracy (%) of ``net`` on ``split``: {"accuracy", "n", "per_family": {...}}."""
+def evaluate(net: torch.nn.Module, split, cfg: dict, indices=None, batch: int = 8,
+             input_scale: float | None = None) -> dict:
+    """Cornell accuracy (%) of ``net`` on ``split``: {"accuracy", "n", "per_family": {...}}.
+
+    ``input_scale``: the depth scale the network was trained with (default: preprocess.scale).
+    """
+    scale = float(cfg["preprocess"]["scale"] if input_scale is None else input_scale)
     ev, pp, det = cfg["evaluation"], cfg["postprocess"], cfg["detect"]
     clip = float(cfg["preprocess"]["clip"])
     idx = list(range(len(split))) if indices is None else list(indices)
@@ -25,7 +30,7 @@ def evaluate(net: torch.nn.Module, split, cfg: dict, indices=None, batch: int = 
         for s in range(0, len(idx), batch):
             chunk = idx[s: s + batch]
             x = np.stack([split.depth[i].astype(np.float32) for i in chunk])
-            x = np.clip(x - x.mean(axis=(1, 2), keepdims=True), -clip, clip)[:, None]
+            x = np.clip((x - x.mean(axis=(1, 2), keepdims=True)) * scale, -clip, clip)[:, None]
             outs = [o.numpy() for o in net(torch.from_numpy(np.ascontiguousarray(x)))]
             for k, i in enumerate(chunk):
                 maps = post_process(*(o[k, 0] for o in outs), width_scale=float(cfg["model"]["width_scale"]),

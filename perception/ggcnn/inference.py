@@ -6,8 +6,9 @@
 
 Input: float32 depth in metres, 300x300, already cropped around the object and preprocessed by
 the caller (e.g. the paper's imaginary plane). ``predict`` fills holes (NaN, inf or <= 0) by
-cv2.inpaint and normalises as GG-CNN does: ``clip(depth - mean(depth), -1, 1)`` (metres), so only
-relative depth matters. Width in metres: ``width_px * depth_at_grasp / focal_px``
+cv2.inpaint and normalises as GG-CNN does, ``clip((depth - mean(depth)) * scale, -1, 1)``, so only
+relative depth matters. ``scale`` is the one the weights were trained with (stored in the file):
+5 for ours (a +-0.2 m window), 1 (plain metres, GG-CNN's own) for converted original weights. Width in metres: ``width_px * depth_at_grasp / focal_px``
 (:func:`perception.ggcnn.postprocess.width_px_to_metres`).
 
 There is no random-initialised fallback: missing weights raise :class:`WeightsError`.
@@ -47,9 +48,9 @@ def fill_holes(depth: np.ndarray, radius: int = 1) -> np.ndarray:
     return np.where(bad, filled, depth).astype(np.float32)
 
 
-def normalise(depth: np.ndarray, clip: float = 1.0) -> np.ndarray:
-    """GG-CNN's input: ``clip(depth - mean(depth), -clip, clip)``, float32."""
-    return np.clip(depth - depth.mean(), -clip, clip).astype(np.float32)
+def normalise(depth: np.ndarray, clip: float = 1.0, scale: float = 1.0) -> np.ndarray:
+    """GG-CNN's input: ``clip((depth - mean(depth)) * scale, -clip, clip)``, float32."""
+    return np.clip((depth - depth.mean()) * scale, -clip, clip).astype(np.float32)
 
 
 class GraspNet:
@@ -62,6 +63,7 @@ class GraspNet:
         self.meta = meta
         self.weights = weights
         self.size = int(cfg["model"]["input_size"])
+        self.input_scale = float(meta.get("input_scale", 1.0))
 
     @classmethod
     def load(cls, weights: str | Path | None = None, backend: str = "auto", cfg: dict | None = None) -> "GraspNet":
@@ -116,7 +118,7 @@ class GraspNet:
         if d.shape != (self.size, self.size):
             raise ValueError(f"GG-CNN input must be {self.size}x{self.size}, got {d.shape}")
         d = fill_holes(d, int(self.cfg["preprocess"]["inpaint_radius"]))
-        x = normalise(d, float(self.cfg["preprocess"]["clip"]))[None, None]
+        x = normalise(d, float(self.cfg["preprocess"]["clip"]), self.input_scale)[None, None]
         return self.backend(np.ascontiguousarray(x))
 
     def predict(self, depth_300: np.ndarray) -> GraspMaps:

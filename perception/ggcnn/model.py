@@ -47,13 +47,23 @@ class GGCNN(nn.Module):
         x = F.relu(self.convt3(x))
         return (self.pos_output(x), self.cos_output(x), self.sin_output(x), self.width_output(x))
 
-    def compute_loss(self, x: torch.Tensor, targets):
-        """The paper's loss: the sum of the four per-map MSE losses. Returns (loss, parts)."""
+    def compute_loss(self, x: torch.Tensor, targets, positive_weight: float = 1.0):
+        """The paper's loss: the sum of the four per-map MSE losses. Returns (loss, parts).
+
+        ``positive_weight`` > 1 weights the angle and width errors on grasp pixels (quality 1)
+        that much more than elsewhere (a weighted MSE; 1 is the paper's plain MSE). Those maps
+        are only read at grasp pixels, and the weighting makes them learn in far fewer steps.
+        """
         preds = self(x)
-        parts = {
-            name: F.mse_loss(p, t)
-            for name, p, t in zip(("pos", "cos", "sin", "width"), preds, targets)
-        }
+        parts = {"pos": F.mse_loss(preds[0], targets[0])}
+        if positive_weight == 1.0:
+            for name, p, t in zip(("cos", "sin", "width"), preds[1:], targets[1:]):
+                parts[name] = F.mse_loss(p, t)
+        else:
+            w = 1.0 + (positive_weight - 1.0) * (targets[0] > 0.5).to(preds[0].dtype)
+            norm = w.mean()
+            for name, p, t in zip(("cos", "sin", "width"), preds[1:], targets[1:]):
+                parts[name] = (w * (p - t) ** 2).mean() / norm
         return sum(parts.values()), parts
 
 

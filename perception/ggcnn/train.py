@@ -64,7 +64,8 @@ def make_batch(split, idx, rng, tcfg: dict, cfg: dict):
         r = split.rects[split.offsets[i]: split.offsets[i + 1]]
         x, y = augment(split.depth[i], r, rng, int(tcfg["crop"]), tcfg["zoom"], bool(tcfg["rotate"]),
                        float(tcfg["noise_sigma"]), float(cfg["preprocess"]["clip"]),
-                       float(cfg["model"]["width_scale"]), float(tcfg.get("context_crops", 0.0)))
+                       float(cfg["model"]["width_scale"]), float(tcfg.get("context_crops", 0.0)),
+                       float(cfg["preprocess"]["scale"]))
         xs.append(x)
         ys.append(y)
     y = np.stack(ys, 1)  # 4, B, 1, C, C
@@ -92,6 +93,9 @@ def train(cfg: dict, out: Path, epochs: int | None = None, seed: int | None = No
 
         net, init_meta = load_network(init)
         arch = init_meta["arch"]
+        if float(init_meta.get("input_scale", 1.0)) != float(cfg["preprocess"]["scale"]):
+            raise ValueError(f"--init {init}: trained with input scale {init_meta.get('input_scale', 1.0)}, "
+                             f"config preprocess.scale is {cfg['preprocess']['scale']}")
     net = net.to(memory_format=torch.channels_last)  # ~4x faster convolutions on CPU
     opt = torch.optim.Adam(net.parameters(), lr=float(tcfg["learning_rate"]))
     bs = int(tcfg["batch_size"])
@@ -112,7 +116,8 @@ def train(cfg: dict, out: Path, epochs: int | None = None, seed: int | None = No
                 for g in opt.param_groups:
                     g["lr"] = lr0 * (0.05 + 0.95 * 0.5 * (1 + math.cos(math.pi * step / total)))
                 x, y = make_batch(tr, order[b * bs:(b + 1) * bs], rng, tcfg, cfg)
-                loss, _ = net.compute_loss(x.contiguous(memory_format=torch.channels_last), y)
+                loss, _ = net.compute_loss(x.contiguous(memory_format=torch.channels_last), y,
+                                           positive_weight=float(tcfg.get("positive_weight", 1.0)))
                 opt.zero_grad()
                 loss.backward()
                 opt.step()
@@ -132,6 +137,7 @@ def train(cfg: dict, out: Path, epochs: int | None = None, seed: int | None = No
     card = {
         "arch": arch,
         "parameters": count_parameters(net),
+        "input_scale": float(cfg["preprocess"]["scale"]),
         "command": command,
         "seed": seed,
         "epochs": epochs,

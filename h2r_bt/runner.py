@@ -11,6 +11,12 @@ then the world advances one tick of physics. The loop ends when the tree finishe
 limit passes. The outcome is what the tree wrote on the blackboard (``outcome``/``reasons``);
 the truth (contacts, clearance, object state, times) comes from the simulator's metrics.
 
+Times: ``initiation_time_s`` = first arm command - the moment the simulated hand reached its
+presentation pose (the window may already fill while the hand settles, so this can be shorter
+than 5 frames); ``initiation_from_window_s`` = first arm command - capture of the first frame of
+the accepted grasp window (the paper's measure: 5 frames + processing); ``time_to_handover_s``
+= object held and pulled free - presentation.
+
 ``--set`` overrides are split by prefix (:func:`split_overrides`): ``tree.`` (tree parameters
 or node paths), ``perception.``, ``robot.``, ``executive.``; anything else is a scenario field.
 """
@@ -106,7 +112,8 @@ class Session:
         steps = max(1, int(round(1.0 / (float(self.cfg["tick_hz"]) * self.world.dt))))
         self.tick_steps = steps
         self.tick_period = steps * self.world.dt
-        pcfg = load_config("perception", ov.perception)
+        pcfg = load_config("perception", list(self.cfg["perception_overrides"] or [])
+                           + ov.perception)
         self.pipeline = build_pipeline(pcfg, clock=self.world.clock,
                                        mode="lockstep" if self.lockstep else "concurrent",
                                        robot_cfg=self.robot_cfg, predict=grasp_predict)
@@ -209,11 +216,16 @@ class Session:
                 return None
             return round(event["t"] - presented, 4)
 
+        selected = tl.first("grasp_selected")
+        window_init = None
+        if started is not None and selected is not None and "window_first_stamp" in selected:
+            window_init = round(started["t"] - selected["window_first_stamp"], 4)
         return {
             "outcome": outcome,
             "reasons": reasons,
             "time_to_handover_s": since_presented(handed) if outcome == "success" else None,
             "initiation_time_s": since_presented(started),
+            "initiation_from_window_s": window_init,
             "aborts": len(aborts),
             "abort_reasons": [a["reason"] for a in aborts],
             "recoveries": int(get(keys.RECOVERIES) or 0),

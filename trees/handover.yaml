@@ -6,14 +6,13 @@ params:
   detection_timeout_s: 30.0   # s without a graspable object -> detection fail (the paper)
   window: 5                   # frames per grasp window (the paper)
   outlier_m: 0.07             # m, drop a window frame this far from the mean in any axis
-  still_m: 0.02               # m, new window while the kept frames spread more (still moving)
+  still_m: 0.02               # m, new window while the object's centroid moved more (still moving)
   slow_zone_m: 0.07           # m, slow down in the last 7 cm (the paper)
   slow_speed: 0.05            # m/s, speed cap inside the slow zone
   stale_after_s: 0.1          # s, stop the arm when the newest frame is older than this
   deviation_m: 0.05           # m, abort when the object is this far from where it should be
-  human_margin_m: 0.002       # m, abort when a human point is this close to the gripper's
-                              #    swept volume (fingers, the gap between them, the hand);
-                              #    perception's masks are already grown by ~8 mm
+  human_margin_m: 0.005       # m, abort when a human point is this close to the gripper's
+                              #    swept volume (fingers, the gap between them, the hand)
   human_approach_m: 0.03      # m, ... or came this much closer to it during the approach
   grasp_clearance_m: 0.015    # m, only choose grasps at least this far from any human point
                               #    (more than human_margin_m, so a chosen grasp is not aborted

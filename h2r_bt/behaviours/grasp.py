@@ -21,8 +21,9 @@ class SelectGrasp(H2RBehaviour, OutcomeMixin):
     are in, frames deviating from the mean by more than ``max_position_dev`` m in any axis (or
     ``max_quaternion_dev`` in any quaternion component) are dropped; if at least ``min_kept``
     remain their mean becomes ``grasp`` and the node succeeds, otherwise a new window starts.
-    ``max_spread`` (m) also starts a new window while the kept frames spread farther than that
-    from their mean: the arm does not set off toward an object that is still being brought in.
+    ``max_spread`` (m) also starts a new window while the object's centroid moved farther than
+    that from its mean over the window: the arm does not set off toward an object that is still
+    being brought in.
     A mean grasp whose gripper volume (fingers, the gap between them, the hand, swept from the
     TCP) comes within ``min_clearance`` m of a human point in the newest frame is not taken
     either (the same check as MonitorHumanProximity; negative: off).
@@ -34,7 +35,8 @@ class SelectGrasp(H2RBehaviour, OutcomeMixin):
         "max_position_dev": (float, 0.07, "drop a frame this far from the mean in any axis (m)"),
         "max_quaternion_dev": (float, 0.2, "drop a frame whose quaternion deviates this much"),
         "min_kept": (int, 3, "fewer frames left than this: start a new window"),
-        "max_spread": (float, 0.02, "new window while kept frames spread more than this (m)"),
+        "max_spread": (float, 0.02, "new window while the object centroid moved more than "
+                                     "this from its window mean (m)"),
         "min_clearance": (float, 0.015, "reject a grasp whose gripper volume is nearer a "
                                         "person than this (m); negative: off"),
         "timeout_s": (float, 30.0, "detection fail when no window is accepted in time (s)"),
@@ -48,6 +50,7 @@ class SelectGrasp(H2RBehaviour, OutcomeMixin):
         self.t0 = self.now()
         self.volume = gripper_volume(self.ctx)
         self.window: list = []
+        self.centroids: list = []
         self.last_seq = None
         self.rejected = 0
 
@@ -57,16 +60,26 @@ class SelectGrasp(H2RBehaviour, OutcomeMixin):
         if view is not None and view.grasp is not None and view.seq != self.last_seq:
             self.last_seq = view.seq
             self.window.append(view.grasp)
+            if view.object_centroid is not None:
+                self.centroids.append(view.object_centroid)
             if len(self.window) >= p["window"]:
                 result = filter_window(self.window, p["max_position_dev"],
-                                       p["max_quaternion_dev"], p["min_kept"], p["max_spread"])
+                                       p["max_quaternion_dev"], p["min_kept"])
+                first_stamp = min(g.stamp for g in self.window)
+                if result.grasp is not None and self.centroids:
+                    c = np.array(self.centroids)
+                    spread = float(np.max(np.abs(c - c.mean(axis=0))))
+                    if spread > p["max_spread"]:
+                        result = type(result)(None, result.kept, result.dropped,
+                                              f"object still moving ({spread * 1000:.0f} mm)")
                 self.window = []
+                self.centroids = []
                 if result.grasp is not None and p["min_clearance"] >= 0 \
                         and view.human_mask is not None:
                     state = self.state()
                     T_grasp, width = self.motion.grasp_to_tcp(result.grasp, state)
                     clearance, part = human_clearance(view, T_grasp, width, state.T_base_ee,
-                                                      self.volume)
+                                                      self.volume, grown_m=self.volume["grown_m"])
                     if clearance < p["min_clearance"]:
                         result = type(result)(None, result.kept, result.dropped,
                                               f"grasp {clearance * 1000:.0f} mm from a person "
@@ -76,7 +89,8 @@ class SelectGrasp(H2RBehaviour, OutcomeMixin):
                     self.write(keys.GRASP_FROZEN, False)
                     self.timeline.add(self.now(), "grasp_selected", seq=result.grasp.seq,
                                    position=[round(float(v), 4) for v in result.grasp.position],
-                                   dropped=len(result.dropped), rejected_windows=self.rejected)
+                                   dropped=len(result.dropped), rejected_windows=self.rejected,
+                                   window_first_stamp=round(float(first_stamp), 4))
                     self.feedback_message = (f"grasp at {np.round(result.grasp.position, 3)}, "
                                              f"{len(result.dropped)} dropped")
                     return Status.SUCCESS
@@ -173,7 +187,8 @@ class TrackGrasp(H2RBehaviour):
         if new is not None and p["min_clearance"] >= 0 and view.human_mask is not None:
             state = self.state()
             T_grasp, width = self.motion.grasp_to_tcp(new, state)
-            clearance, _ = human_clearance(view, T_grasp, width, state.T_base_ee, self.volume)
+            clearance, _ = human_clearance(view, T_grasp, width, state.T_base_ee, self.volume,
+                                           grown_m=self.volume["grown_m"])
             if clearance < p["min_clearance"]:
                 new = None
         if new is None:

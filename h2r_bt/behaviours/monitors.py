@@ -80,8 +80,31 @@ def _box_distance(points: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndar
     return np.linalg.norm(np.maximum(below, above), axis=1)
 
 
+def ungrown_human_mask(view, grown_m: float, depth: float, extra_px: int = 0) -> np.ndarray:
+    """The human mask with perception's safety growth taken back (``grown_m`` at ``depth``).
+
+    Perception grows its human masks by a margin in the image (so that grasp candidates keep
+    clear of fingers); lifted to 3-D, the grown ring lands on the object's own surface right
+    where the fingers go. Eroding by the same radius (a morphological closing of the raw mask:
+    it never loses a raw pixel, so no finger disappears) gives back the segmented human; the
+    trees then apply their own metric margins in 3-D. The radius is the growth's radius plus
+    ``extra_px`` (the segmentation's bleed across object edges); that costs the raw mask at
+    most ``extra_px`` at its rim, far less than the trees' metric margins.
+    """
+    import cv2
+
+    mask = view.human_mask
+    if (grown_m <= 0 and extra_px <= 0) or not mask.any():
+        return mask
+    radius = int(np.ceil(grown_m * float(view.frame.K[0, 0]) / max(depth, 0.05))) + extra_px
+    if radius <= 0:
+        return mask
+    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1, 2 * radius + 1))
+    return cv2.erode(mask.astype(np.uint8), kernel).astype(bool)
+
+
 def human_clearance(view, T_grasp: np.ndarray, open_width: float, T_base_ee: np.ndarray,
-                    volume: dict, stride: int = 2) -> tuple[float, str]:
+                    volume: dict, stride: int = 2, grown_m: float = 0.0) -> tuple[float, str]:
     """Smallest distance (m) from a human point to the gripper's swept volume, and which part.
 
     Human pixels (body or hand mask) with depth are lifted to 3-D and expressed in the TCP
@@ -89,10 +112,12 @@ def human_clearance(view, T_grasp: np.ndarray, open_width: float, T_base_ee: np.
     between them (``volume``: finger_width, finger_thickness, finger_length) and the hand body
     behind them (hand_width, hand_depth, hand_length), swept back along the approach axis to
     where the TCP is now. Pixels without depth (holes, the blind zone) cannot be placed and are
-    skipped. inf when no human point is seen.
+    skipped. ``grown_m``: perception's mask growth, taken back first (:func:`ungrown_human_mask`).
+    inf when no human point is seen.
     """
-    mask = view.human_mask
     frame = view.frame
+    grasp_depth = float(to_camera(frame.T_base_camera, T_grasp[:3, 3])[2])
+    mask = ungrown_human_mask(view, grown_m, grasp_depth, int(volume.get("ungrow_extra_px", 0)))
     rows, cols = np.nonzero(mask[::stride, ::stride])
     rows, cols = rows * stride, cols * stride
     z = frame.depth[rows, cols].astype(float)
@@ -116,11 +141,17 @@ def human_clearance(view, T_grasp: np.ndarray, open_width: float, T_base_ee: np.
 
 
 def gripper_volume(ctx) -> dict:
-    """The gripper's size for the clearance checks: executive.yaml ``gripper_volume``."""
+    """The gripper's size for the clearance checks (executive.yaml ``gripper_volume``) and
+    ``grown_m``, perception's human-mask growth (perception.yaml segmentation margins)."""
     from h2r_bt.config import load_config
 
     cfg = ctx.config.get("executive") if ctx is not None else None
-    return dict((cfg or load_config("executive"))["gripper_volume"])
+    pcfg = ctx.config.get("perception") if ctx is not None else None
+    volume = dict((cfg or load_config("executive"))["gripper_volume"])
+    seg = (pcfg or load_config("perception"))["segmentation"]
+    volume["grown_m"] = max(float(seg["hand"].get("margin_m", 0.0)),
+                            float(seg["body"].get("margin_m", 0.0)))
+    return volume
 
 
 @register_behaviour("MonitorHumanProximity")
@@ -137,8 +168,7 @@ class MonitorHumanProximity(H2RBehaviour, OutcomeMixin):
     """
 
     PARAMS = {
-        "margin": (float, 0.002, "abort when a human point is this close to the gripper (m); "
-                                 "perception already grows human masks by ~8 mm"),
+        "margin": (float, 0.005, "abort when a human point is this close to the gripper (m)"),
         "approach_margin": (float, 0.03, "abort when the closest human point came this much "
                                          "closer during the approach (m)"),
         "stride": (int, 2, "check every n-th mask pixel in each direction"),
@@ -157,7 +187,7 @@ class MonitorHumanProximity(H2RBehaviour, OutcomeMixin):
     def clearance(self, view, grasp, state) -> tuple[float, str]:
         T_grasp, open_width = self.motion.grasp_to_tcp(grasp, state)
         return human_clearance(view, T_grasp, open_width, state.T_base_ee, self.volume,
-                               self.params["stride"])
+                               self.params["stride"], self.volume["grown_m"])
 
     def update(self) -> Status:
         p = self.params

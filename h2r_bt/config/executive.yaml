@@ -19,15 +19,23 @@ grasp:
   # Pitch it about the closing axis to at most this far below the horizontal (null: as the
   # paper, along the ray). The finger pads stay on the same two faces of the object.
   max_approach_down_deg: 35.0
+perception_overrides:        # applied to perception.yaml for every run, before --set perception.*
+  # GG-CNN candidates keep this far from human pixels: 12 x (5x5 dilation) = 24 px, ~1.6 cm at
+  # the handover distance, so the Franka's 2.2 cm finger pads fit beside a finger (the paper's
+  # 2 iterations = 5 px suited its narrow custom jaws). The trees still check the clearance.
+  - grasp.human_dilate_iterations=12
 gripper_volume:
-  # The Franka hand as boxes for the human-clearance checks (MonitorHumanProximity, SelectGrasp):
-  # two fingers with the gap between them, and the hand body behind them (m).
+  # The Franka hand as boxes for the human-clearance checks (MonitorHumanProximity, SelectGrasp,
+  # TrackGrasp): two fingers with the gap between them, and the hand body behind them (m). The
+  # checks take perception's image-space growth of the human masks back (it would put phantom
+  # human points on the object where the fingers go) and apply the trees' metric margins in 3-D.
   finger_width: 0.022        # pad width, across the closing axis
   finger_thickness: 0.012    # along the closing axis, outside the opening
   finger_length: 0.054       # along the approach axis, back from the TCP
   hand_width: 0.204          # along the closing axis
   hand_depth: 0.064          # across the closing axis
   hand_length: 0.06          # along the approach axis, behind the fingers
+  ungrow_extra_px: 2         # take back perception's growth plus this (edge bleed onto objects)
 time_limit_s: null           # s of sim time; null: the scenario's time_limit
 # --set prefixes understood by `h2r run` (anything else is a scenario field, e.g. object=tuna):
 #   tree.NAME=V         tree parameter (the tree file's params:) or node path (Node.Child.param)

@@ -16,6 +16,7 @@ from h2r_bt.behaviours.context import Timeline, make_context, services_of
 from h2r_bt.behaviours.grasp_window import Grasp
 from h2r_bt.behaviours.view import PerceptionView
 from h2r_bt.clock import ManualClock
+from h2r_bt.config import load_config
 from h2r_bt.ports import Frame, RobotError, RobotState
 
 K = np.array([[615.0, 0, 320.0], [0, 615.0, 240.0], [0, 0, 1]])
@@ -171,5 +172,10 @@ def make_rig(dt=1.0 / 30.0) -> Rig:
     robot = FakeRobot(clock)
     motion = FakeMotion()
     perception = FakePerception()
-    ctx = make_context(clock, robot, perception, motion, tick_period=dt)
+    # masks in these tests are exact: no perception growth or edge bleed to take back
+    executive = load_config("executive", ["gripper_volume.ungrow_extra_px=0"])
+    config = {"executive": executive,
+              "perception": {"segmentation": {"hand": {"margin_m": 0.0},
+                                              "body": {"margin_m": 0.0}}}}
+    ctx = make_context(clock, robot, perception, motion, tick_period=dt, config=config)
     return Rig(clock, robot, motion, perception, ctx, dt)

@@ -82,6 +82,8 @@ def main() -> int:
                     help="YCB objects for the Table I sweep ('all' = the 13 of the paper)")
     ap.add_argument("--seeds", type=int, default=1, help="seeds per scenario (0..N-1)")
     ap.add_argument("--object-seeds", type=int, default=1, help="seeds per object")
+    ap.add_argument("--object-trees", nargs="+", default=["open"], choices=sorted(TREES),
+                    help="trees for the per-object sweep")
     ap.add_argument("--concurrent", action="store_true", help="concurrent perception threads")
     args = ap.parse_args()
     lockstep = not args.concurrent
@@ -96,7 +98,7 @@ def main() -> int:
     object_runs = []
     if objects:
         print("objects (static-pinch):", flush=True)
-    for tree in args.trees:
+    for tree in args.object_trees:
         for obj in objects:
             for seed in range(args.object_seeds):
                 object_runs.append(one_run(tree, "static-pinch", seed, [f"object={obj}"], lockstep))
@@ -114,7 +116,7 @@ def main() -> int:
                 "min_clearance_m": min(r["min_clearance_m"] for r in rs),
             }
     obj_out = {}
-    for tree in args.trees:
+    for tree in (args.object_trees if objects else []):
         table = {}
         for obj in objects:
             rs = [r for r in object_runs if r["tree"] == tree and r["sets"] == [f"object={obj}"]]

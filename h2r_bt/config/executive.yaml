@@ -19,11 +19,9 @@ grasp:
   # Pitch it about the closing axis to at most this far below the horizontal (null: as the
   # paper, along the ray). The finger pads stay on the same two faces of the object.
   max_approach_down_deg: 35.0
-perception_overrides:        # applied to perception.yaml for every run, before --set perception.*
-  # GG-CNN candidates keep this far from human pixels: 12 x (5x5 dilation) = 24 px, ~1.6 cm at
-  # the handover distance, so the Franka's 2.2 cm finger pads fit beside a finger (the paper's
-  # 2 iterations = 5 px suited its narrow custom jaws). The trees still check the clearance.
-  - grasp.human_dilate_iterations=12
+perception_overrides: []     # applied to perception.yaml for every run, before --set perception.*
+                             # (e.g. [grasp.human_dilate_iterations=12]); perception's grasp
+                             # layer keeps the finger pads clear of people itself (jaw_clearance)
 gripper_volume:
   # The Franka hand as boxes for the human-clearance checks (MonitorHumanProximity, SelectGrasp,
   # TrackGrasp): two fingers with the gap between them, and the hand body behind them (m). The

@@ -80,7 +80,9 @@ def build_modules(cfg: dict, robot_cfg: Optional[dict] = None,
     if predict is None:
         predict = load_grasp_net(cfg["grasp"]).predict
     target = TargetSelector(cfg["target"], cfg["detection"], cfg["grasp"]["plane_offset"])
-    grasp = GraspSelector(cfg["grasp"], target, predict, float(robot_cfg["gripper"]["max_width"]))
+    g = robot_cfg["gripper"]
+    grasp = GraspSelector(cfg["grasp"], target, predict, float(g["max_width"]),
+                          float(g.get("width_margin", 0.0)), float(g.get("min_open_width", 0.0)))
     return {"detection": detection, "body": body, "hand": hand, "grasp": grasp}
 
 

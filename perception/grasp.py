@@ -34,7 +34,7 @@ class GraspSelector:
     """``selector(layer_input) -> GraspResult``; ``predict(depth_300) -> GraspMaps``."""
 
     def __init__(self, grasp_cfg: dict, target: TargetSelector, predict: Callable,
-                 max_width: float):
+                 max_width: float, open_margin: float = 0.02, min_open: float = 0.04):
         self.target = target
         self.predict = predict
         self.size = int(grasp_cfg["crop_size"])
@@ -51,6 +51,17 @@ class GraspSelector:
         self.min_quality = float(grasp_cfg["min_quality"])
         self.window = int(grasp_cfg["surface_window"])
         self.max_width = float(max_width)
+        self.open_margin, self.min_open = float(open_margin), float(min_open)
+        j = grasp_cfg["jaw_clearance"]
+        self.jaw_check = bool(j["enabled"])
+        self.finger_w, self.finger_t = float(j["finger_width_m"]), float(j["finger_thickness_m"])
+        self.jaw_margin = float(j["margin_m"])
+        self.jaw_depth_tol = float(j["depth_tolerance_m"])
+        self.jaw_cell = int(j["cell_px"])
+        self.jaw_candidates = int(j["candidates"])
+        # Sample grid over one finger's footprint, in units of its half-sizes.
+        gu, gv = np.meshgrid(np.linspace(-1, 1, 5), np.linspace(-1, 1, 9))
+        self._grid = (gu.ravel(), gv.ravel())
 
     def crop_window(self, bbox, shape) -> tuple[int, int]:
         """Top-left (row, col) of the crop centred on ``bbox``, kept inside the image when the
@@ -117,15 +128,15 @@ class GraspSelector:
                 inside = cv2.erode(inside, np.ones((3, 3), np.uint8), iterations=self.erode)
             allowed &= inside.astype(bool)
         quality = np.where(allowed, maps.quality, 0).astype(np.float32)
-        flat = int(np.argmax(quality))
-        r, c = divmod(flat, self.size)
-        q = float(quality[r, c])
         result = dict(target=target, human_mask=human, blocked=frozen(blocked),
                       crop=(r0, c0, self.size), crop_depth=frozen(depth),
                       quality=frozen(quality), angle=frozen(maps.angle))
-        if q < self.min_quality or not allowed[r, c]:
+        picked = self.pick(quality, maps, frame, human, r0, c0, target)
+        if picked is None:
             return GraspResult(grasp=None, reason="no grasp away from people on the object",
                                **result)
+        r, c, fingers_clear = picked
+        q = float(quality[r, c])
         row, col = r0 + r, c0 + c
         z = self.surface_depth(frame.depth, target.mask, row, col, target.mean_depth)
         fx = float(frame.K[0, 0])
@@ -145,8 +156,62 @@ class GraspSelector:
                       T_base_grasp=frozen(T_grasp), angle=angle,
                       width=float(np.clip(width_raw, 0.0, self.max_width)), width_raw=width_raw,
                       width_px=width_px, quality=q, pixel=(row, col), depth=z,
-                      position_camera=frozen(p_cam))
+                      position_camera=frozen(p_cam), fingers_clear=fingers_clear)
         return GraspResult(grasp=grasp, reason="", **result)
+
+    def pick(self, quality, maps, frame, human, r0, c0, target):
+        """(row, col, fingers_clear): the best allowed pixel (crop coordinates) whose fingers,
+        opened for its width, stay clear of human pixels (``jaw_clearance``) — or, when none
+        does, the best pixel with ``fingers_clear`` False; None without any candidate.
+
+        Candidates: the best pixel of each ``cell_px`` cell, best first (so grasps elsewhere on
+        the object, with other angles, get their turn). A finger's footprint — ``finger_width_m``
+        across the closing axis, ``finger_thickness_m`` along it, outside the opening, grown by
+        ``margin_m`` — is sampled in the image; a human pixel there that is not more than
+        ``depth_tolerance_m`` behind the grasp (the fingers sweep everything in front of it) or
+        has no reading blocks the candidate.
+        """
+        s, k = self.size, self.jaw_cell
+        cells = quality[: s - s % k, : s - s % k].reshape(s // k, k, s // k, k)
+        cells = cells.transpose(0, 2, 1, 3).reshape(s // k, s // k, k * k)
+        best = cells.argmax(axis=2)
+        score = np.take_along_axis(cells, best[..., None], axis=2)[..., 0]
+        order = np.argsort(-score, axis=None, kind="stable")[: self.jaw_candidates]
+        order = order[score.ravel()[order] >= self.min_quality]
+        if order.size == 0:
+            return None
+        ci, cj = np.divmod(order, s // k)
+        bi, bj = np.divmod(best.ravel()[order], k)
+        rows, cols = ci * k + bi, cj * k + bj
+        if not self.jaw_check:
+            return int(rows[0]), int(cols[0]), True
+        fx = float(frame.K[0, 0])
+        z = np.full(rows.shape, target.mean_depth)
+        theta = maps.angle[rows, cols].astype(np.float64)
+        width = np.clip(maps.width_px[rows, cols] * z / fx, 0, self.max_width)
+        open_w = np.maximum(width + self.open_margin, self.min_open)
+        scale = fx / z  # px per metre at the object
+        gu, gv = self._grid
+        hu = self.finger_t / 2 + self.jaw_margin  # half-size along the closing axis
+        hv = self.finger_w / 2 + self.jaw_margin  # half-size across it
+        H, W = human.shape
+        blocked = np.zeros(rows.shape, bool)
+        for side in (-1.0, 1.0):
+            u = side * (open_w / 2 + self.finger_t / 2)[:, None] + gu[None, :] * hu  # metres
+            v = np.broadcast_to(gv[None, :] * hv, u.shape)
+            cu, su = np.cos(theta)[:, None], np.sin(theta)[:, None]
+            pc = (c0 + cols)[:, None] + (u * cu + v * su) * scale[:, None]
+            pr = (r0 + rows)[:, None] + (-u * su + v * cu) * scale[:, None]
+            pr, pc = np.rint(pr).astype(int), np.rint(pc).astype(int)
+            inside = (pr >= 0) & (pr < H) & (pc >= 0) & (pc < W)
+            pr, pc = np.clip(pr, 0, H - 1), np.clip(pc, 0, W - 1)
+            d = frame.depth[pr, pc]
+            hit = inside & human[pr, pc] & (~(d > 0) | (d < z[:, None] + self.jaw_depth_tol))
+            blocked |= hit.any(axis=1)
+        clear = np.flatnonzero(~blocked)
+        if clear.size == 0:  # the tree's 3-D check has the last word on the best one
+            return int(rows[0]), int(cols[0]), False
+        return int(rows[clear[0]]), int(cols[clear[0]]), True
 
     def surface_depth(self, depth: np.ndarray, mask: np.ndarray, row: int, col: int,
                       fallback: float) -> float:

@@ -114,6 +114,8 @@ class Grasp:
       ``width_raw`` before clipping, ``width_px`` in image pixels.
     - ``quality``: GG-CNN quality at the chosen pixel; ``pixel`` (row, col) in the frame;
       ``depth``: camera-frame z of the point (m); ``position_camera`` the point in the camera frame.
+    - ``fingers_clear``: the gripper's finger footprints (opened for ``width``) hit no human pixel
+      in the image; False when no candidate managed that and this is simply the best one.
     """
 
     position_base: np.ndarray
@@ -129,6 +131,7 @@ class Grasp:
     pixel: tuple[int, int]
     depth: float
     position_camera: np.ndarray
+    fingers_clear: bool = True
 
 
 @dataclass(frozen=True)

@@ -97,6 +97,19 @@ grasp:
   restrict_to_target: true   # candidates only on the target's (human-free) mask
   target_erode_px: 6         # ... shrunk by this: the point is inside the outline, clear of anything peeking from behind it
   min_quality: 0.05          # no grasp below this quality
+  # The fingers, opened to the grasp width + robot.yaml gripper.width_margin (at least
+  # min_open_width), must not land on a person: candidates whose finger footprints hit a human
+  # pixel (not more than depth_tolerance_m behind the grasp) are skipped for the next best.
+  # When none is clear the best is kept with Grasp.fingers_clear = False (the tree's 3-D
+  # gripper-volume check decides).
+  jaw_clearance:
+    enabled: true
+    finger_width_m: 0.022    # pad width across the closing axis (executive.yaml gripper_volume)
+    finger_thickness_m: 0.012  # along the closing axis, outside the opening
+    margin_m: 0.01           # footprint grown by this
+    depth_tolerance_m: 0.03  # human pixels farther than this behind the grasp are not in the way
+    cell_px: 6               # one candidate per 6x6 cell of the quality map ...
+    candidates: 150          # ... the best this many cells, best first
   surface_window: 2          # px half-window: grasp depth = median of object depth around the pixel
   weights: null              # GG-CNN weights file (null: the shipped ones, see ggcnn.yaml)
   backend: fastest           # GG-CNN backend: fastest (timed here) | auto | onnxruntime | opencv | torch

@@ -29,7 +29,10 @@ class Scripted:
         return GraspMaps(q, z + self.angle, z + self.width_px)
 
 
-def run(frame, predict, overrides=()):
+NO_JAWS = ("grasp.jaw_clearance.enabled=false",)  # geometry tests: any angle may be chosen
+
+
+def run(frame, predict, overrides=NO_JAWS):
     pipe = build_pipeline(load_perception_config(overrides), clock=ManualClock(),
                           mode="lockstep", predict=predict)
     return pipe.process(frame)
@@ -121,6 +124,26 @@ def test_grasp_pose_is_deprojected_into_the_base_frame(angle):
     assert np.allclose(g.closing_axis_base, expected, atol=1e-6)  # float32 angle map
     assert np.allclose(g.R_base_grasp[:, 2], g.approach_base)
     assert np.linalg.det(g.R_base_grasp) == pytest.approx(1.0)
+
+
+def test_fingers_must_not_land_on_the_hand_holding_the_object():
+    """The painted hand pinches the box from left and right: a horizontal closing axis would
+    put the gripper's fingers on the person's fingers; a vertical one keeps them clear."""
+    frame = scene(obj_size=(0.09, 0.08))  # wide enough for a finger pad between their fingers
+    blocked = run(frame, Scripted(angle=0.0), overrides=()).grasp
+    assert blocked is not None and not blocked.fingers_clear
+    ok = run(frame, Scripted(angle=np.pi / 2), overrides=()).grasp
+    assert ok is not None and ok.fingers_clear
+    # Both finger pads (opened to width + 2 cm, >= 4 cm) land on no human pixel in their way
+    # (the torso 0.4 m behind the object is not).
+    human = (frame.truth == int(TruthLabel.HUMAN)) & (frame.depth < ok.depth + 0.03)
+    half_open = max(ok.width + 0.02, 0.04) / 2 + 0.006
+    for side in (-1, 1):
+        p_cam = ok.position_camera + side * half_open * np.array([0.0, -1.0, 0.0])  # angle pi/2
+        col = int(round(p_cam[0] / p_cam[2] * 615.0 + 320.0))
+        row = int(round(p_cam[1] / p_cam[2] * 615.0 + 240.0))
+        if 0 <= row < 480 and 0 <= col < 640:
+            assert not human[max(row - 8, 0):row + 9, max(col - 8, 0):col + 9].any()
 
 
 def test_no_grasp_below_min_quality_and_reason_given():

@@ -27,7 +27,7 @@ detect:
 
 inference:
   backend: auto                   # auto | torch | torch_cl | onnxruntime | opencv
-  auto_order: [onnxruntime, torch_cl, opencv]   # fastest first (bench/bench_ggcnn.py); torch last
+  auto_order: [opencv, torch_cl, onnxruntime]   # fastest first (bench/bench_ggcnn.py); torch last
   threads: 2                      # intra-op threads for every backend
   match_tolerance: 1.0e-4         # an exported backend is used only if it matches torch this closely
   onnx_opset: 17

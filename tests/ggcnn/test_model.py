@@ -43,3 +43,20 @@ def test_training_steps_lower_the_loss():
         loss.backward()
         opt.step()
     assert float(net.compute_loss(x, y)[0].detach()) < 0.8 * first
+
+
+def test_positive_weight_one_is_the_papers_plain_mse():
+    torch.manual_seed(1)
+    net = GGCNN()
+    x = torch.randn(1, 1, 48, 48) * 0.05
+    q = torch.zeros(1, 1, 48, 48)
+    q[:, :, 20:28, 10:38] = 1.0
+    y = [q, torch.ones_like(q), torch.zeros_like(q), 0.3 * q]
+    with torch.no_grad():
+        plain, _ = net.compute_loss(x, y)
+        preds = net(x)
+        expected = sum(torch.nn.functional.mse_loss(p, t) for p, t in zip(preds, y))
+        weighted, parts = net.compute_loss(x, y, positive_weight=10.0)
+    assert torch.allclose(plain, expected)
+    assert not torch.allclose(weighted, plain)
+    assert torch.allclose(parts["pos"], torch.nn.functional.mse_loss(preds[0], q))

@@ -51,6 +51,7 @@ class GraspSelector:
         self.min_quality = float(grasp_cfg["min_quality"])
         self.window = int(grasp_cfg["surface_window"])
         self.max_width = float(max_width)
+        self.center_chord = bool(grasp_cfg["center_on_chord"])
         self.open_margin, self.min_open = float(open_margin), float(min_open)
         j = grasp_cfg["jaw_clearance"]
         self.jaw_check = bool(j["enabled"])
@@ -138,17 +139,22 @@ class GraspSelector:
         r, c, fingers_clear = picked
         q = float(quality[r, c])
         row, col = r0 + r, c0 + c
+        angle = float(maps.angle[r, c])
+        if self.center_chord:
+            nr, nc = self.centre_on_chord(target.mask, row, col, angle)
+            if 0 <= nr - r0 < self.size and 0 <= nc - c0 < self.size and allowed[nr - r0, nc - c0]:
+                row, col = nr, nc  # still off the human margin and inside the shrunk target
         z = self.surface_depth(frame.depth, target.mask, row, col, target.mean_depth)
         fx = float(frame.K[0, 0])
         p_cam = deproject(np.array([row]), np.array([col]), np.array([z]), frame.K)[0]
         T = np.asarray(frame.T_base_camera, np.float64)
-        angle = float(maps.angle[r, c])
         approach = T[:3, 2].copy()
         closing = T[:3, :3] @ np.array([np.cos(angle), -np.sin(angle), 0.0])
         R = np.column_stack([closing, np.cross(approach, closing), approach])
         position = to_base(p_cam, T)
         T_grasp = np.eye(4)
         T_grasp[:3, :3], T_grasp[:3, 3] = R, position
+        r, c = row - r0, col - c0
         width_px = float(maps.width_px[r, c])
         width_raw = width_px * z / fx
         grasp = Grasp(position_base=frozen(position), approach_base=frozen(approach),
@@ -212,6 +218,27 @@ class GraspSelector:
         if clear.size == 0:  # the tree's 3-D check has the last word on the best one
             return int(rows[0]), int(cols[0]), False
         return int(rows[clear[0]]), int(cols[clear[0]]), True
+
+    def centre_on_chord(self, mask: np.ndarray, row: int, col: int, angle: float):
+        """Move the grasp centre to the middle of the object's chord through it along the closing
+        axis, so both fingers have the same room (GG-CNN's best pixel can sit off-centre)."""
+        h, w = mask.shape
+        dx, dy = np.cos(angle), -np.sin(angle)
+        steps = np.arange(1, 2 * self.size)
+        ends = []
+        for sign in (-1.0, 1.0):
+            rr = np.rint(row + sign * dy * steps).astype(int)
+            cc = np.rint(col + sign * dx * steps).astype(int)
+            inside = (rr >= 0) & (rr < h) & (cc >= 0) & (cc < w)
+            on = np.zeros(steps.shape, bool)
+            on[inside] = mask[rr[inside], cc[inside]]
+            off = np.flatnonzero(~on)
+            ends.append(sign * (off[0] if off.size else steps[-1]))
+        mid = (ends[0] + ends[1]) / 2.0
+        new_r, new_c = int(round(row + dy * mid)), int(round(col + dx * mid))
+        if 0 <= new_r < h and 0 <= new_c < w and mask[new_r, new_c]:
+            return new_r, new_c
+        return row, col
 
     def surface_depth(self, depth: np.ndarray, mask: np.ndarray, row: int, col: int,
                       fallback: float) -> float:

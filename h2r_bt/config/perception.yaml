@@ -97,6 +97,7 @@ grasp:
   restrict_to_target: true   # candidates only on the target's (human-free) mask
   target_erode_px: 6         # ... shrunk by this: the point is inside the outline, clear of anything peeking from behind it
   min_quality: 0.05          # no grasp below this quality
+  center_on_chord: true      # move the centre to the middle of the object along the closing axis
   # The fingers, opened to the grasp width + robot.yaml gripper.width_margin (at least
   # min_open_width), must not land on a person: candidates whose finger footprints hit a human
   # pixel (not more than depth_tolerance_m behind the grasp) are skipped for the next best.

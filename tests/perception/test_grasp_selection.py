@@ -209,3 +209,21 @@ def test_real_workers_keep_running_when_one_raises_in_concurrent_mode():
             assert snap.hand_mask is not None and snap.candidates
         else:
             assert snap.errors == {} and snap.grasp is not None
+
+
+def test_grasp_centre_moves_to_the_middle_of_the_object_along_the_closing_axis():
+    frame = scene(obj_size=(0.09, 0.08))
+    obj = frame.truth == int(TruthLabel.OBJECT)
+    rows, cols = np.nonzero(obj)
+    probe = run(frame, Scripted())
+    r0, c0, _ = probe.grasp_layer.crop
+    target = probe.target.mask
+    peak_r = int(np.median(rows))
+    on_row = np.flatnonzero(target[peak_r])
+    peak_c = int(on_row.min() + 10)  # GG-CNN's best pixel near the object's left edge
+    g = run(frame, Scripted(peak=(peak_r - r0, peak_c - c0), angle=0.0)).grasp
+    assert g.pixel[0] == peak_r
+    assert abs(g.pixel[1] - (on_row.min() + on_row.max()) / 2) <= 1.5
+    off = run(frame, Scripted(peak=(peak_r - r0, peak_c - c0), angle=0.0),
+              overrides=NO_JAWS + ("grasp.center_on_chord=false",)).grasp
+    assert abs(off.pixel[1] - peak_c) <= 3

@@ -65,10 +65,13 @@ def one_run(tree: str, scenario: str, seed: int, sets: list, lockstep: bool) -> 
     keep = ("outcome", "reasons", "time_to_handover_s", "initiation_time_s", "aborts",
             "recoveries", "human_contacts", "min_clearance_m", "sim_time_s", "wall_time_s")
     out = {k: r[k] for k in keep}
-    out.update(tree=tree, scenario=scenario, seed=seed, sets=sets)
+    out.update(tree=tree, scenario=scenario, seed=seed, sets=sets,
+               abort_reasons=r["abort_reasons"], object_state=r["truth"]["object_state"])
     print(f"  {tree:6s} {scenario:18s} seed {seed} {' '.join(sets):20s} -> {r['outcome']:14s} "
           f"handover {r['time_to_handover_s']} s, init {r['initiation_time_s']} s, "
           f"contacts {r['human_contacts']}, {r['wall_time_s']:.0f} s wall", flush=True)
+    print("    " + json.dumps({k: out[k] for k in ("reasons", "abort_reasons", "object_state")}),
+          flush=True)
     return out
 
 
@@ -84,6 +87,8 @@ def main() -> int:
     ap.add_argument("--object-seeds", type=int, default=1, help="seeds per object")
     ap.add_argument("--object-trees", nargs="+", default=["open"], choices=sorted(TREES),
                     help="trees for the per-object sweep")
+    ap.add_argument("--object-set", action="append", default=[], metavar="K=V",
+                    help="extra --set for the per-object runs (e.g. executive.time_limit_s=15)")
     ap.add_argument("--concurrent", action="store_true", help="concurrent perception threads")
     args = ap.parse_args()
     lockstep = not args.concurrent
@@ -101,7 +106,8 @@ def main() -> int:
     for tree in args.object_trees:
         for obj in objects:
             for seed in range(args.object_seeds):
-                object_runs.append(one_run(tree, "static-pinch", seed, [f"object={obj}"], lockstep))
+                object_runs.append(one_run(tree, "static-pinch", seed,
+                                           [f"object={obj}"] + args.object_set, lockstep))
 
     scen_out = {}
     for tree in args.trees:
@@ -119,7 +125,7 @@ def main() -> int:
     for tree in (args.object_trees if objects else []):
         table = {}
         for obj in objects:
-            rs = [r for r in object_runs if r["tree"] == tree and r["sets"] == [f"object={obj}"]]
+            rs = [r for r in object_runs if r["tree"] == tree and r["sets"][0] == f"object={obj}"]
             n = len(rs)
             table[obj] = {
                 "runs": n,

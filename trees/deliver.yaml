@@ -4,7 +4,7 @@ description: >
   Included by the handover trees.
 params:
   retreat_m: 0.12        # m, pull back along the approach axis before the joint move
-inputs: [robot_state]       # written by the parent tree's GatherPerception
+inputs: [robot_state, approach]   # written by the parent tree (GatherPerception, ServoToGrasp)
 root:
   type: sequence
   name: Deliver

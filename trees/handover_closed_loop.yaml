@@ -106,6 +106,9 @@ root:
                     params: {key: outcome, op: "!=", value: null}
                   - type: OpenGripper
                     name: Open
+                  - type: RetreatFromGrasp
+                    name: BackOut
+                    params: {when_within: 0.2}
                   - type: MoveToNamedPose
                     name: Home
                     params: {pose: home}
@@ -115,6 +118,9 @@ root:
                 children:
                   - type: StopArm
                     name: Stop
+                  - type: RetreatFromGrasp
+                    name: BackOut
+                    params: {when_within: 0.2}
                   - type: MoveToNamedPose
                     name: Home
                     params: {pose: home}

@@ -158,28 +158,43 @@ class RetreatFromGrasp(_Commanding):
     """Back the TCP out along its approach axis by ``distance`` m (pulls the object free).
 
     The cooperative person lets go once the gripper holds the object and pulls. Succeeds
-    within ``tolerance`` m of the retreat pose; fails after ``timeout_s``.
+    within ``tolerance`` m of the retreat pose; fails after ``timeout_s``. With ``when_within``
+    > 0 it only backs out when the TCP is within that distance of the current grasp target (after
+    an abort or a fault near the person) and succeeds at once otherwise (e.g. at home), so a
+    joint move home never sweeps the fingers sideways through a hand.
     """
 
     PARAMS = {
         "distance": (float, 0.12, "back out this far along the approach axis (m)"),
+        "when_within": (float, 0.0, "only if the TCP is this close to the grasp target (m); "
+                                    "0 = always"),
         "tolerance": (float, 0.01, "done within this distance of the retreat pose (m)"),
         "timeout_s": (float, 6.0, "fail after this long (s)"),
     }
 
-    READS = (keys.ROBOT_STATE,)
+    READS = (keys.ROBOT_STATE, keys.APPROACH)
 
     def start(self) -> None:
         self.t0 = self.now()
         self.motion.reset_servo()
+        self.skip = False
+        if self.params["when_within"] > 0:
+            approach = self.read(keys.APPROACH, {})
+            T_target = approach.get("T_target")
+            tcp = np.asarray(self.robot.state().T_base_ee)[:3, 3]
+            far = T_target is None or float(
+                np.linalg.norm(np.asarray(T_target)[:3, 3] - tcp)) > self.params["when_within"]
+            self.skip = far
         T = np.array(self.robot.state().T_base_ee, dtype=float)
         T[:3, 3] -= self.params["distance"] * T[:3, 2]  # hand z is the approach axis
         self.T_goal = T
 
     def update(self) -> Status:
+        if self.skip:
+            self.feedback_message = "not near the grasp: nothing to back out of"
+            return Status.SUCCESS
         state = self.state()
-        dq, info = self.motion.servo(state, self.T_goal, self.tick_period,
-                                         {"slow_zone": 0.0})
+        dq, info = self.motion.servo(state, self.T_goal, self.tick_period, {"slow_zone": 0.0})
         if float(info["distance"]) <= self.params["tolerance"]:
             self.robot.stop()
             return Status.SUCCESS

@@ -110,9 +110,9 @@ class TrackGrasp(H2RBehaviour):
 
     A sliding window of the last ``window`` grasps (and object centroids) is filtered as in
     :class:`SelectGrasp`. The grasp then follows the mean's *sideways* displacement -- across
-    the current viewing ray; along the ray a surface point moves whenever the camera sees the
-    object from a new angle, and an object moving along the ray is MonitorDeviation's business --
-    keeping its orientation and width. An update is taken only when it is the same grasp on a
+    the approach axis; along it a re-selected surface point moves whenever the camera sees the
+    object from a new angle (and the hand would be driven into the object), and an object moving
+    along it is MonitorDeviation's business -- keeping its orientation and width. An update is taken only when it is the same grasp on a
     moved object: its sideways displacement from where tracking started matches the object
     centroid's within ``consistency`` m in every axis (a re-selection that jumps to another spot
     of a still object is ignored), it moves at most ``max_jump`` m, and the gripper volume stays
@@ -174,8 +174,10 @@ class TrackGrasp(H2RBehaviour):
                                p["min_kept"])
         new = None
         if result.grasp is not None:
-            ray = view.frame.T_base_camera[:3, 2]
-            sideways = np.eye(3) - np.outer(ray, ray)
+            # across the approach axis only: the TCP's depth along it stays what was chosen
+            T_grasp, _ = self.motion.grasp_to_tcp(current, self.state())
+            axis = T_grasp[:3, 2]
+            sideways = np.eye(3) - np.outer(axis, axis)
             moved_grasp = sideways @ (result.grasp.position - self.reference[0])
             moved_object = sideways @ (np.mean(self.centroids, axis=0) - self.reference[1])
             step = sideways @ (result.grasp.position - current.position)

@@ -109,10 +109,10 @@ class TrackGrasp(H2RBehaviour):
     """Closed loop: keep re-selecting the grasp from fresh frames while approaching; freeze late.
 
     A sliding window of the last ``window`` grasps (and object centroids) is filtered as in
-    :class:`SelectGrasp`. The grasp then follows the mean's *sideways* displacement -- across
-    the approach axis; along it a re-selected surface point moves whenever the camera sees the
-    object from a new angle (and the hand would be driven into the object), and an object moving
-    along it is MonitorDeviation's business -- keeping its orientation and width. An update is taken only when it is the same grasp on a
+    :class:`SelectGrasp`. The grasp only moves *sideways* -- across the approach axis; along it
+    a re-selected surface point moves whenever the camera sees the object from a new angle (and
+    the hand would be driven into the object), and an object moving along it is
+    MonitorDeviation's business -- keeping its orientation and width. An update is taken only when it is the same grasp on a
     moved object: its sideways displacement from where tracking started matches the object
     centroid's within ``consistency`` m in every axis (a re-selection that jumps to another spot
     of a still object is ignored), it moves at most ``max_jump`` m, and the gripper volume stays
@@ -128,6 +128,8 @@ class TrackGrasp(H2RBehaviour):
         "max_quaternion_dev": (float, 0.2, "outlier threshold per quaternion component"),
         "min_kept": (int, 2, "fewer survivors than this: keep the old grasp"),
         "consistency": (float, 0.02, "grasp and object centroid must move alike within this (m)"),
+        "deadband": (float, 0.02, "centroid moves smaller than this (the view changing) are "
+                                  "not followed (m)"),
         "max_jump": (float, 0.05, "ignore a new grasp this far from the current one (m)"),
         "min_clearance": (float, 0.015, "ignore a new grasp whose gripper volume is nearer a "
                                         "person than this (m); negative: off"),
@@ -180,7 +182,10 @@ class TrackGrasp(H2RBehaviour):
             sideways = np.eye(3) - np.outer(axis, axis)
             moved_grasp = sideways @ (result.grasp.position - self.reference[0])
             moved_object = sideways @ (np.mean(self.centroids, axis=0) - self.reference[1])
-            step = sideways @ (result.grasp.position - current.position)
+            # the object's move (its centroid) drives the grasp; re-selected grasps only confirm
+            # it, and centroid drift below the deadband (the view changing) moves nothing
+            shift = moved_object if np.linalg.norm(moved_object) > p["deadband"] else 0 * axis
+            step = self.reference[0] + shift - current.position
             if np.max(np.abs(moved_grasp - moved_object)) <= p["consistency"] \
                     and np.linalg.norm(step) <= p["max_jump"]:
                 new = Grasp(position=current.position + step, R=current.R, width=current.width,

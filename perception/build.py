@@ -75,8 +75,9 @@ def build_modules(cfg: dict, robot_cfg: Optional[dict] = None,
     """The four worker functions: detection, body, hand (frame -> result), grasp (LayerInput)."""
     robot_cfg = robot_cfg or load_config("robot")
     threads = int(cfg["pipeline"]["opencv_threads"])
-    detection = make_detector(cfg["detection"], threads, Desk(cfg["segmentation"]["desk"]))
-    body, hand = make_segmenters(cfg["segmentation"], threads)
+    desk = Desk(robot_cfg["workspace"]["desk"], float(cfg["segmentation"]["desk_margin"]))
+    detection = make_detector(cfg["detection"], threads, desk)
+    body, hand = make_segmenters(cfg["segmentation"], desk, threads)
     if predict is None:
         predict = load_grasp_net(cfg["grasp"]).predict
     target = TargetSelector(cfg["target"], cfg["detection"], cfg["grasp"]["plane_offset"])

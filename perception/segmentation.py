@@ -38,16 +38,18 @@ def _sub(frame: Frame, step: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 class Desk:
-    """Static surfaces in the base frame that are never a person (``segmentation.desk``): the
-    desk top, a rectangle at height ``z`` (legs seen beyond its edge at the same height still
-    count), and the floor plane at ``floor_z``; points within ``margin`` of either."""
+    """Static surfaces in the base frame that are never a person: the desk top, a rectangle at
+    height 0 (legs seen beyond its edge at the same height still count), and the floor plane;
+    points within ``margin`` of either. Geometry from robot.yaml ``workspace.desk``."""
 
-    def __init__(self, cfg: dict):
-        self.z = float(cfg["z"])
-        self.floor_z = float(cfg["floor_z"])
-        self.x = tuple(float(v) for v in cfg["x"])
-        self.y = tuple(float(v) for v in cfg["y"])
-        self.margin = float(cfg["margin"])
+    def __init__(self, workspace_desk: dict, margin: float):
+        cx, cy = (float(v) for v in workspace_desk["center_xy"])
+        sx, sy = (float(v) / 2 for v in workspace_desk["size"][:2])
+        self.z = 0.0
+        self.floor_z = -float(workspace_desk["height"])
+        self.x = (cx - sx, cx + sx)
+        self.y = (cy - sy, cy + sy)
+        self.margin = float(margin)
 
     def mask(self, depth: np.ndarray, K: np.ndarray, T_base_camera: np.ndarray,
              step: int) -> np.ndarray:
@@ -237,10 +239,9 @@ class OnnxSegmenter:
         return HumanMask(frozen(mask), "onnx")
 
 
-def make_segmenters(cfg: dict, threads: int = 1):
+def make_segmenters(cfg: dict, desk: Desk, threads: int = 1):
     """(body, hand) callables from the ``segmentation`` section."""
     step = int(cfg["step"])
-    desk = Desk(cfg["desk"])
     body_cfg, hand_cfg = cfg["body"], cfg["hand"]
     if body_cfg["backend"] == "layer":
         body = LayerBodySegmenter(body_cfg, step, desk)

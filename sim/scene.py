@@ -68,7 +68,7 @@ def build_spec(robot_cfg: dict, camera_cfg: dict, sim_cfg: dict, scenario: dict,
     spec.visual.global_.offheight = max(int(intr.height), 480)
 
     sc = sim_cfg["scene"]
-    desk = sc["desk"]
+    desk = robot_cfg["workspace"]["desk"]
     floor_z = -float(desk["height"])
     world = spec.worldbody
     world.add_light(name="sun", pos=list(sc["light_pos"]), dir=[-0.2, 0.0, -1.0],
@@ -80,7 +80,7 @@ def build_spec(robot_cfg: dict, camera_cfg: dict, sim_cfg: dict, scenario: dict,
               rgba=list(sc["floor_color"]))
     dsz = [v / 2 for v in desk["size"]]
     _env_geom(world, name="desk", type=G.mjGEOM_BOX, size=dsz,
-              pos=[desk["center_xy"][0], desk["center_xy"][1], -dsz[2]], rgba=list(desk["color"]))
+              pos=[desk["center_xy"][0], desk["center_xy"][1], -dsz[2]], rgba=list(sc["desk_color"]))
     world.add_geom(name="wall", type=G.mjGEOM_BOX, size=[0.02, 3.0, 1.5],
                    pos=[float(sc["wall_x"]), 0, floor_z + 1.5], rgba=list(sc["wall_color"]),
                    contype=0, conaffinity=0)

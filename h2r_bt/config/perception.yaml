@@ -35,9 +35,9 @@ detection:
 
 segmentation:
   step: 2                    # work on every 2nd pixel; masks are upsampled then grown by margin_m
-  # Static surfaces in the base frame that are never human: the robot's desk top (the sim's desk,
-  # sim.yaml scene.desk) and the floor (sim: desk height 0.75 m below). Set yours for a robot.
-  desk: {z: 0.0, x: [-0.25, 0.85], y: [-0.65, 0.65], floor_z: -0.75, margin: 0.02}
+  # Static surfaces that are never human: the desk top and the floor of robot.yaml's
+  # workspace.desk; points within this distance of either are ignored.
+  desk_margin: 0.02          # m
   hand:
     backend: skin            # skin (colour model fused with depth) | onnx (user network)
     # Skin model: an ellipse in YCrCb chroma (Cr, Cb), Mahalanobis distance; strong pixels seed,

@@ -15,6 +15,14 @@ model:
     xyz: [0.0, 0.0, 0.0]
     rpy: [0.0, 0.0, 0.0]
 
+workspace:
+  # The robot cell in the base frame: one source for the sim's scene and for perception's
+  # never-human surfaces (desk top, floor). Measure yours for a real robot.
+  desk:
+    size: [1.10, 1.24, 0.04]      # m, full extents; the top surface is at z = 0
+    center_xy: [0.30, 0.0]        # m
+    height: 0.75                  # m, the floor is at z = -height
+
 camera_mount:
   # Eye-in-hand RealSense D435: the optical frame (x right, y down, z forward) in the hand frame.
   # Looks along the approach axis (hand z), offset so the fingers stay mostly out of view.

@@ -54,11 +54,7 @@ camera:
   low_resolution: [160, 120]      # for sweeps: camera.resolution=low in a scenario
 
 scene:
-  desk:
-    size: [1.10, 1.24, 0.04]      # m, full extents
-    center_xy: [0.30, 0.0]        # top surface at z = 0
-    height: 0.75                  # m, floor at z = -height
-    color: [0.55, 0.42, 0.30, 1.0]
+  desk_color: [0.55, 0.42, 0.30, 1.0]   # geometry: robot.yaml workspace.desk
   floor_color: [0.35, 0.36, 0.38, 1.0]
   wall_x: 2.6                     # m, back wall behind the person (textured background)
   wall_color: [0.78, 0.80, 0.82, 1.0]

@@ -30,7 +30,7 @@ def test_depth_of_the_desk_plane_matches_geometry_within_2mm(make_world):
     u, v = np.meshgrid(np.arange(wd), np.arange(h))
     rays = np.linalg.inv(f.K) @ np.stack([u.ravel(), v.ravel(), np.ones(u.size)])
     pts = (R @ (rays * expected.ravel())).T + t
-    cfg = w.sim_cfg["scene"]["desk"]
+    cfg = w.robot_cfg["workspace"]["desk"]
     cx, cy = cfg["center_xy"]
     inside = ((np.abs(pts[:, 0] - cx) < cfg["size"][0] / 2 - 0.02) & (np.abs(pts[:, 1] - cy) < cfg["size"][1] / 2 - 0.02)
               & ~((np.abs(pts[:, 0] - w.info.bin_center[0]) < 0.2) & (np.abs(pts[:, 1] - w.info.bin_center[1]) < 0.22)))

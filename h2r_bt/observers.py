@@ -13,19 +13,8 @@ from __future__ import annotations
 
 from collections import Counter, defaultdict
 
-import py_trees
 
-
-class _Visited(py_trees.visitors.VisitorBase):
-    def __init__(self):
-        super().__init__(full=False)
-        self.nodes: list = []
-
-    def initialise(self) -> None:
-        self.nodes = []
-
-    def run(self, behaviour) -> None:
-        self.nodes.append(behaviour)
+from h2r_bt.ticklog import VisitedNodes
 
 
 class StatusCounter:
@@ -33,7 +22,7 @@ class StatusCounter:
 
     def __init__(self):
         self.counts: dict = defaultdict(Counter)
-        self._visitor = _Visited()
+        self._visitor = VisitedNodes()
         self._attached = False
 
     def on_setup(self, exe) -> None:

@@ -97,7 +97,9 @@ def _same(a: Any, b: Any) -> bool:
     return False
 
 
-class _Visited(py_trees.visitors.VisitorBase):
+class VisitedNodes(py_trees.visitors.VisitorBase):
+    """Collects the behaviours visited in one tick (py_trees calls ``run`` for each)."""
+
     def __init__(self):
         super().__init__(full=False)
         self.nodes: list = []
@@ -129,7 +131,7 @@ class TickLog:
         else:
             self._fh = target
             self._owns = False
-        self._visitor = _Visited()
+        self._visitor = VisitedNodes()
         self._previous: dict = {}
         self._started = False
 

@@ -112,8 +112,11 @@ def test_bridge_serves_state_camera_clock_and_takes_commands(served, cfg):
     truth = world.camera.by_stamp[round(f.stamp, 6)]
     assert np.array_equal(f.K, K) and np.array_equal(f.rgb, truth.rgb)
     assert np.allclose(f.depth, truth.depth, atol=0.0005)        # 16UC1: whole millimetres
-    # sim clock, stamps and the frame's FK pose agree with the world
-    assert abs(clock.now() - world.clock.now()) < 0.5
+    # the ROS clock follows the world's sim time (it catches up with where the world was, however
+    # loaded the machine) and never runs ahead of it
+    t_world = world.clock.now()
+    wait_until(lambda: clock.now() >= t_world - 1e-9)
+    assert clock.now() <= world.clock.now() + 1e-9
 
     dq = np.array([0.5, 0.25, -0.5, 0, 0, 0, 0])
     command = lambda: robot.command_joint_velocity(dq)  # noqa: E731

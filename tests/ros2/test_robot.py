@@ -143,7 +143,9 @@ def test_missing_or_stale_finger_states_report_communication(cfg, nodes):
     only_arm()
     wait_until(lambda: robot.state().q is not None and robot._arm_wall == wall[0])
     assert robot.state().error is None
-    wall[0] += cfg["robot"]["watchdog"]["max_gripper_age_s"]
+    # past the finger limit whichever full state was the last one processed (a late one from the
+    # drain may carry the previous wall time)
+    wall[0] += 1.5 * cfg["robot"]["watchdog"]["max_gripper_age_s"]
     only_arm()
     wait_until(lambda: robot._arm_wall == wall[0])
     err = robot.state().error

@@ -17,6 +17,18 @@ from h2r_bt.behaviours.geometry import deproject, patch_depth, project, to_camer
 from h2r_bt.behaviours.perception import fresh_view
 
 
+def next_checked_frame(monitor, max_age_s: float):
+    """``(view, grasp)`` when a fresh frame arrived since the monitor's last check, else None.
+
+    Monitors judge each camera frame once; ticks between frames (100 Hz vs 30 fps) skip."""
+    view = fresh_view(monitor, max_age_s)
+    grasp = monitor.read(keys.GRASP)
+    if view is None or grasp is None or view.seq == monitor.last_seq:
+        return None
+    monitor.last_seq = view.seq
+    return view, grasp
+
+
 @register_behaviour("MonitorDeviation")
 class MonitorDeviation(H2RBehaviour, OutcomeMixin):
     """Abort when the measured distance to the object departs from the expected one.
@@ -48,11 +60,10 @@ class MonitorDeviation(H2RBehaviour, OutcomeMixin):
 
     def update(self) -> Status:
         p = self.params
-        view = fresh_view(self, p["max_age_s"])
-        grasp = self.read(keys.GRASP)
-        if view is None or grasp is None or view.seq == self.last_seq:
+        checked = next_checked_frame(self, p["max_age_s"])
+        if checked is None:
             return Status.RUNNING
-        self.last_seq = view.seq
+        view, grasp = checked
         frame = view.frame
         p_cam = to_camera(frame.T_base_camera, grasp.position)
         if p_cam[2] < p["min_expected"]:
@@ -191,11 +202,10 @@ class MonitorHumanProximity(H2RBehaviour, OutcomeMixin):
 
     def update(self) -> Status:
         p = self.params
-        view = fresh_view(self, p["max_age_s"])
-        grasp = self.read(keys.GRASP)
-        if view is None or grasp is None or view.seq == self.last_seq:
+        checked = next_checked_frame(self, p["max_age_s"])
+        if checked is None:
             return Status.RUNNING
-        self.last_seq = view.seq
+        view, grasp = checked
         if view.human_mask is None:
             return self.abort("no human segmentation in this frame")
         nearest, part = self.clearance(view, grasp, self.state())

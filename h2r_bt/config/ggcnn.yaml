@@ -80,7 +80,7 @@ train:
   learning_rate: 0.002
   crop: 144                       # px, random training crops (multiple of 12) around the object
   positive_weight: 1.0            # angle/width MSE weight on grasp pixels (1 = the paper's plain MSE)
-  context_crops: 0.0              # fraction of crops placed anywhere (clutter/edge negatives), else on the object
+  context_crops: 0.4               # fraction of crops placed anywhere (clutter/edge negatives), else on the object
   rotate: true                    # random rotation augmentation
   zoom: [0.8, 1.25]               # random zoom (scale) factor, log-uniform
   noise_sigma: 0.002              # m, extra Gaussian noise on the input

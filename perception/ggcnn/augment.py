@@ -29,6 +29,12 @@ def paint_fast(shape, rects: np.ndarray, jaw_ratio: float = 0.5):
     return q, lut_a[ids], lut_w[ids]
 
 
+def label_maps(shape, rects: np.ndarray, width_scale: float = 150.0, jaw_ratio: float = 0.5):
+    """Training targets for (M,4) rectangles: (quality, cos 2θ, sin 2θ, width / width_scale)."""
+    q, a, w = paint_fast(shape, np.asarray(rects, np.float32).reshape(-1, 4), jaw_ratio)
+    return q, np.cos(2 * a), np.sin(2 * a), np.clip(w, 0, width_scale) / width_scale
+
+
 def warp_rects(rects: np.ndarray, M: np.ndarray, scale: float, rot: float, flip: bool, size: int) -> np.ndarray:
     """Apply the affine ``M`` (2x3 on (x=col, y=row)), then an optional left-right flip."""
     if len(rects) == 0:
@@ -68,8 +74,7 @@ def augment(depth_rel: np.ndarray, rects: np.ndarray, rng, crop: int, zoom, rota
     if noise_sigma > 0:
         d = d + rng.standard_normal(d.shape).astype(np.float32) * noise_sigma * rng.random()
     x = np.clip((d - d.mean()) * scale_in, -clip, clip).astype(np.float32)
-    q, a, w = paint_fast((crop, crop), r)
-    y = np.stack([q, np.cos(2 * a), np.sin(2 * a), np.clip(w, 0, width_scale) / width_scale])
+    y = np.stack(label_maps((crop, crop), r, width_scale))
     return x[None], y[:, None].astype(np.float32)
 
 

@@ -3,6 +3,10 @@
 An image counts as a success when its best predicted grasp (the highest quality peak) has
 IoU > 0.25 with some ground-truth rectangle whose angle is within 30° (GG-CNN's
 ``calculate_iou_match``; both rectangles use jaw size = opening x ``detect.jaw_ratio``).
+
+``score_maps`` is the one path from four raw maps to a hit; ``evaluate`` runs a network through
+it, and ``label_maps`` gives the ground truth's own maps, which must score ~100 % through the
+same path (the check that labels, post-processing and metric agree on geometry).
 """
 
 from __future__ import annotations
@@ -10,8 +14,43 @@ from __future__ import annotations
 import numpy as np
 import torch
 
+from perception.ggcnn.augment import label_maps
 from perception.ggcnn.grasp import cornell_match
 from perception.ggcnn.postprocess import detect_grasps, post_process
+
+
+def score_maps(raw, gts, cfg: dict) -> bool:
+    """True when the best grasp detected in the raw maps ``raw`` matches a ground truth in ``gts``."""
+    ev, pp, det = cfg["evaluation"], cfg["postprocess"], cfg["detect"]
+    maps = post_process(*raw, width_scale=float(cfg["model"]["width_scale"]),
+                        quality_sigma=float(pp["quality_sigma"]), angle_sigma=float(pp["angle_sigma"]),
+                        width_sigma=float(pp["width_sigma"]))
+    gs = detect_grasps(maps, int(ev["top_k"]), min_distance=int(det["min_distance"]),
+                       threshold=float(det["threshold"]))
+    return any(cornell_match(g, gts, float(ev["iou_threshold"]), float(ev["angle_threshold_deg"]),
+                             float(det["jaw_ratio"])) for g in gs)
+
+
+def summarise(hits: dict) -> dict:
+    """{"accuracy", "n", "per_family"} from {family: [bool, ...]}."""
+    allhits = [h for v in hits.values() for h in v]
+    return {
+        "accuracy": 100.0 * float(np.mean(allhits)) if allhits else 0.0,
+        "n": len(allhits),
+        "per_family": {f: {"accuracy": 100.0 * float(np.mean(v)), "n": len(v)} for f, v in sorted(hits.items())},
+    }
+
+
+def evaluate_labels(split, cfg: dict, indices=None) -> dict:
+    """The ground truth's own maps through :func:`score_maps` (should be ~100 %)."""
+    idx = list(range(len(split))) if indices is None else list(indices)
+    hits: dict[str, list[bool]] = {}
+    ws, jr = float(cfg["model"]["width_scale"]), float(cfg["detect"]["jaw_ratio"])
+    for i in idx:
+        rects = split.rects[split.offsets[i]: split.offsets[i + 1]]
+        raw = label_maps(split.depth[i].shape, rects, ws, jr)
+        hits.setdefault(split.family_name(i), []).append(score_maps(raw, split.grasps(i), cfg))
+    return summarise(hits)
 
 
 def evaluate(net: torch.nn.Module, split, cfg: dict, indices=None, batch: int = 8,
@@ -21,10 +60,10 @@ def evaluate(net: torch.nn.Module, split, cfg: dict, indices=None, batch: int = 
     ``input_scale``: the depth scale the network was trained with (default: preprocess.scale).
     """
     scale = float(cfg["preprocess"]["scale"] if input_scale is None else input_scale)
-    ev, pp, det = cfg["evaluation"], cfg["postprocess"], cfg["detect"]
     clip = float(cfg["preprocess"]["clip"])
     idx = list(range(len(split))) if indices is None else list(indices)
     hits: dict[str, list[bool]] = {}
+    was_training = net.training
     net.eval()
     with torch.inference_mode():
         for s in range(0, len(idx), batch):
@@ -33,18 +72,7 @@ def evaluate(net: torch.nn.Module, split, cfg: dict, indices=None, batch: int = 
             x = np.clip((x - x.mean(axis=(1, 2), keepdims=True)) * scale, -clip, clip)[:, None]
             outs = [o.numpy() for o in net(torch.from_numpy(np.ascontiguousarray(x)))]
             for k, i in enumerate(chunk):
-                maps = post_process(*(o[k, 0] for o in outs), width_scale=float(cfg["model"]["width_scale"]),
-                                    quality_sigma=float(pp["quality_sigma"]), angle_sigma=float(pp["angle_sigma"]),
-                                    width_sigma=float(pp["width_sigma"]))
-                gs = detect_grasps(maps, int(ev["top_k"]), min_distance=int(det["min_distance"]),
-                                   threshold=float(det["threshold"]))
-                gts = split.grasps(i)
-                ok = any(cornell_match(g, gts, float(ev["iou_threshold"]), float(ev["angle_threshold_deg"]),
-                                       float(det["jaw_ratio"])) for g in gs)
+                ok = score_maps([o[k, 0] for o in outs], split.grasps(i), cfg)
                 hits.setdefault(split.family_name(i), []).append(ok)
-    allhits = [h for v in hits.values() for h in v]
-    return {
-        "accuracy": 100.0 * float(np.mean(allhits)) if allhits else 0.0,
-        "n": len(allhits),
-        "per_family": {f: {"accuracy": 100.0 * float(np.mean(v)), "n": len(v)} for f, v in sorted(hits.items())},
-    }
+    net.train(was_training)
+    return summarise(hits)

@@ -1,7 +1,7 @@
 """From the network's four raw maps to grasp maps and grasps (GG-CNN's post_process_output).
 
 ``post_process`` turns raw (quality, cos 2θ, sin 2θ, width/150) into smoothed quality, angle
-``0.5 * atan2(sin, cos)`` and width in pixels; ``detect_grasps`` picks local maxima of quality
+``0.5 * atan2(sin, cos)`` (of the smoothed cos/sin maps) and width in pixels; ``detect_grasps`` picks local maxima of quality
 (separated by ``min_distance`` px, above ``threshold``) and reads angle and width there. This is
 the answer to "how do I turn the maps into one grasp": the first element of ``detect_grasps``.
 """
@@ -39,10 +39,13 @@ def post_process(pos, cos, sin, width, *, width_scale: float = 150.0, quality_si
                  angle_sigma: float = 2.0, width_sigma: float = 1.0) -> GraspMaps:
     """Raw head outputs (HxW arrays) to :class:`GraspMaps` (GG-CNN's post_process_output)."""
     pos, cos, sin, width = (np.asarray(a, np.float32).reshape(np.shape(a)[-2:]) for a in (pos, cos, sin, width))
-    angle = 0.5 * np.arctan2(sin, cos)
+    # Smooth the (cos 2θ, sin 2θ) vector field, then take the angle. GG-CNN blurs the angle map
+    # itself, which averages across the ±π/2 wrap (two grasps at +88° and -88° blur to 0°, the
+    # worst answer) and across the round objects' many angles; the vector mean has neither flaw.
+    angle = 0.5 * np.arctan2(gaussian(sin, angle_sigma), gaussian(cos, angle_sigma))
     return GraspMaps(
         quality=gaussian(pos, quality_sigma),
-        angle=gaussian(angle, angle_sigma),
+        angle=angle.astype(np.float32, copy=False),
         width_px=gaussian(width * width_scale, width_sigma),
     )
 

@@ -64,6 +64,11 @@ class SynthScene:
     def __init__(self, size: int = 300):
         self.size = size
         self.model = mujoco.MjModel.from_xml_string(_xml(size))
+        # The compiler marks pool geoms (identity quat in the XML) as sharing their body's
+        # orientation (mjSAMEFRAME_BODYROT), and mj_kinematics then ignores geom_quat: every object
+        # rendered un-rotated while its labels were rotated. Geoms are re-posed per sample, so
+        # none may share a frame.
+        self.model.geom_sameframe[:] = mujoco.mjtSameFrame.mjSAMEFRAME_NONE
         self.data = mujoco.MjData(self.model)
         self.renderer = mujoco.Renderer(self.model, size, size)
         m = self.model

@@ -28,7 +28,7 @@ import numpy as np
 from perception.ggcnn import shapes
 from perception.ggcnn.grasp import Grasp
 
-GENERATOR_VERSION = 1
+GENERATOR_VERSION = 2  # 2: object orientations rendered (scene geom_sameframe fix)
 
 
 @dataclass

@@ -71,6 +71,8 @@ sim:
                                   # (executive.yaml start_pose); null: as sim.yaml says
   step_s: 0.01                    # sim time advanced per loop iteration (100 Hz, the servo rate)
   real_time_factor: 1.0           # 1.0 = real time, 0 = as fast as it can
+  max_lag_s: 0.05                 # a step this far behind its wall-time slot (a stall) restarts
+                                  # the schedule from now: no catch-up burst faster than the factor
   joint_state_rate_hz: 100.0
   clock_rate_hz: 100.0
   command_timeout_s: 0.2          # no velocity command for this long (sim time) -> zero velocity

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional
+from typing import Callable, Optional
 
 from h2r_bt.config import get
 from h2r_bt.errors import H2RError
@@ -24,14 +24,18 @@ class Ros2Ports:
 
     @classmethod
     def open(cls, cfg: dict, fk: Optional[FK] = None, camera_fk: Optional[FK] = None,
-             name: Optional[str] = None) -> "Ros2Ports":
+             name: Optional[str] = None,
+             wall: Optional[Callable[[], float]] = None) -> "Ros2Ports":
         """Start the node (``nodes.executive``), subscribe everything; T_base_camera from forward
-        kinematics of the received joint states or from the pose topic (``camera.pose.source``)."""
+        kinematics of the received joint states or from the pose topic (``camera.pose.source``).
+        ``wall`` is the robot watchdog's clock (default ``time.monotonic``; a test stepping the
+        sim in lockstep passes the sim's clock so machine load never reads as a stale link)."""
         ros = RosNode(name or str(get(cfg, "nodes.executive")),
                       use_sim_time=bool(get(cfg, "clock.use_sim_time")),
                       threads=int(get(cfg, "run.spin_threads")))
         try:
-            robot = Ros2Robot(ros.node, cfg, fk=fk, camera_fk=camera_fk)
+            robot = Ros2Robot(ros.node, cfg, fk=fk, camera_fk=camera_fk,
+                              **({} if wall is None else {"wall": wall}))
             source = str(get(cfg, "camera.pose.source"))
             if source == "forward_kinematics":
                 camera = Ros2Camera(ros.node, cfg, pose_source=robot.camera_pose_source())

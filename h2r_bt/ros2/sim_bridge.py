@@ -11,7 +11,15 @@ and remote perception nodes can be tried without a robot:
 - subscribes to the joint-velocity and gripper commands; a velocity command older than
   ``sim.command_timeout_s`` (sim time) is replaced by zeros, as a dead link must not leave the
   arm moving;
-- serves the recovery Trigger (``world.robot.recover()``).
+- serves the recovery Trigger (``world.robot.recover()``); a call the sim thread did not take up
+  within ``robot.recover_timeout_s`` is withdrawn (answered "failed" and never run later).
+
+Pacing (:meth:`run`): each step has a wall-time slot of ``step_s / real_time_factor``. A step
+that comes later than ``sim.max_lag_s`` behind its slot moves the schedule to now instead of
+bursting through the backlog: sim time falls behind wall time after a stall (as Gazebo's does)
+but never runs faster than the factor, so sim-time windows such as the command timeout keep
+their wall-time meaning for the clients. :meth:`step` is the deterministic alternative: one
+step, driven by the caller (tests step it in lockstep with what the clients received).
 
 The world is touched only from the thread that calls :meth:`step`/:meth:`run`, which must be
 the thread that built it (the MuJoCo EGL renderer's context belongs to that thread): command
@@ -48,6 +56,7 @@ class SimBridge:
         sim, rob, cam = get(cfg, "sim"), get(cfg, "robot"), get(cfg, "camera")
         self.step_s = float(get(sim, "step_s"))
         self.real_time_factor = float(get(sim, "real_time_factor"))
+        self.max_lag_s = float(get(sim, "max_lag_s"))
         self._js_period = 1.0 / float(get(sim, "joint_state_rate_hz"))
         self._clock_period = 1.0 / float(get(sim, "clock_rate_hz"))
         self._cmd_timeout = float(get(sim, "command_timeout_s"))
@@ -80,7 +89,7 @@ class SimBridge:
         self._velocity: Optional[np.ndarray] = None
         self._velocity_stamp = -np.inf  # sim time it arrived
         self._gripper: Optional[np.ndarray] = None
-        self._calls: "queue.Queue[tuple[Callable[[], Any], threading.Event, list]]" = queue.Queue()
+        self._calls: "queue.Queue[_Call]" = queue.Queue()
         cmd_qos = qos(get(rob, "qos.command"))
         node.create_subscription(Float64MultiArray, str(get(rob, "topics.velocity_command")),
                                  self._on_velocity, cmd_qos)
@@ -93,9 +102,12 @@ class SimBridge:
         self._last_error: Optional[str] = None
         self._last_frame_seq: Optional[int] = None
         self._moving = False
+        # sim times of the newest velocity command taken up and of the newest timeout stop
+        self.velocity_applied_at: Optional[float] = None
+        self.command_timeout_at: Optional[float] = None
         self.counts = {"steps": 0, "joint_states": 0, "frames": 0, "velocity_commands": 0,
                        "gripper_commands": 0, "command_timeouts": 0, "recoveries": 0,
-                       "bad_commands": 0}
+                       "bad_commands": 0, "pacing_resets": 0}
 
     # --- callbacks (executor threads) --------------------------------------------------------
 
@@ -121,18 +133,19 @@ class SimBridge:
             self.counts["gripper_commands"] += 1
 
     def _on_recover(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
-        done, result = threading.Event(), []
-        self._calls.put((self.world.robot.recover, done, result))
-        if not done.wait(self._recover_timeout):
+        call = _Call(self.world.robot.recover)
+        self._calls.put(call)
+        if not call.wait(self._recover_timeout):
             response.success, response.message = False, "the simulation did not step in time"
             return response
-        ok, value = result[0]
+        ok, value = call.result
         response.success = bool(ok and value is not False)
         response.message = "recovered" if response.success else f"recovery failed: {value}"
         return response
 
     def _bad(self, why: str) -> None:
-        self.counts["bad_commands"] += 1
+        with self._lock:
+            self.counts["bad_commands"] += 1
         self.ros.node.get_logger().warning(f"SimBridge: ignored {why}", throttle_duration_sec=5.0)
 
     # --- the sim thread ----------------------------------------------------------------------
@@ -153,21 +166,19 @@ class SimBridge:
         if fresh:
             robot.command_joint_velocity(velocity)
             self._moving = bool(np.any(velocity != 0.0))
+            self.velocity_applied_at = now
         elif self._moving and stamp is not None and now - stamp > self._cmd_timeout:
             robot.stop()
             self._moving = False
+            self.command_timeout_at = now
             self.counts["command_timeouts"] += 1
         while True:
             try:
-                call, done, result = self._calls.get_nowait()
+                call = self._calls.get_nowait()
             except queue.Empty:
                 break
-            try:
-                result.append((True, call()))
+            if call.run():
                 self.counts["recoveries"] += 1
-            except Exception as exc:  # reported to the caller, the sim goes on
-                result.append((False, exc))
-            done.set()
 
     def publish(self) -> None:
         """Publish whatever is due at the world's current time."""
@@ -221,7 +232,8 @@ class SimBridge:
             until: Optional[Callable[[], bool]] = None) -> None:
         """Step until ``duration_s`` of sim time passed, ``stop`` is set, ``until()`` is true or
         the node shuts down; paced to ``real_time_factor`` (0 = as fast as it can)."""
-        t0_sim, t0_wall = float(self.world.clock.now()), time.monotonic()
+        t0_sim = float(self.world.clock.now())
+        slot = time.monotonic()  # wall time by which the next step is due to be done
         self.publish()
         while self.ros.ok and not (stop is not None and stop.is_set()):
             elapsed = float(self.world.clock.now()) - t0_sim
@@ -231,6 +243,49 @@ class SimBridge:
                 break
             self.step()
             if self.real_time_factor > 0:
-                ahead = t0_wall + (elapsed + self.step_s) / self.real_time_factor - time.monotonic()
+                slot += self.step_s / self.real_time_factor
+                ahead = slot - time.monotonic()
                 if ahead > 0:
                     time.sleep(ahead)
+                elif -ahead > self.max_lag_s:
+                    self.counts["pacing_resets"] += 1
+                    slot = time.monotonic()  # behind after a stall: go on from now, no burst
+
+
+class _Call:
+    """A call handed from an executor thread to the sim thread; withdrawn if not taken up in
+    time (so a caller told "failed" never sees it happen later)."""
+
+    def __init__(self, fn: Callable[[], Any]):
+        self._fn = fn
+        self._lock = threading.Lock()
+        self._state = "pending"  # -> "running" -> "done", or -> "withdrawn"
+        self._done = threading.Event()
+        self.result: tuple[bool, Any] = (False, None)
+
+    def run(self) -> bool:
+        """Sim thread: run it unless withdrawn; True when it returned without raising."""
+        with self._lock:
+            if self._state != "pending":
+                return False
+            self._state = "running"
+        try:
+            self.result = (True, self._fn())
+        except Exception as exc:  # reported to the caller, the sim goes on
+            self.result = (False, exc)
+        with self._lock:
+            self._state = "done"
+        self._done.set()
+        return self.result[0]
+
+    def wait(self, timeout_s: float) -> bool:
+        """Executor thread: True once it ran; False (and withdrawn) if not taken up in time. A
+        call already running is waited for: it is quick and its effect must be reported."""
+        if self._done.wait(timeout_s):
+            return True
+        with self._lock:
+            if self._state == "pending":
+                self._state = "withdrawn"
+                return False
+        self._done.wait()
+        return True

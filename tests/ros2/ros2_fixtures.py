@@ -34,8 +34,15 @@ def nodes():
 def sim_world(cfg):
     """Start a MuJoCo HandoverWorld behind a SimBridge in its own thread (its EGL renderer
     belongs to the thread that built it); returns ``start(**world_kwargs) -> dict`` with
-    world, bridge, frames (the world's own frames by stamp) and crashed (exceptions)."""
+    world, bridge, frames (the world's own frames by stamp) and crashed (exceptions).
+
+    ``lockstep=True``: the thread does not run the bridge on its own but takes one
+    ``bridge.step()`` per call of ``made["step"]()`` (which returns once it is done), so a test
+    drives sim time itself (``ros2_helpers.Lockstep``)."""
+    import queue
     import threading
+
+    from ros2_helpers import HANDSHAKE_S
 
     from h2r_bt.ros2.cli import start_pose_override
     from h2r_bt.ros2.sim_bridge import SimBridge
@@ -43,8 +50,27 @@ def sim_world(cfg):
 
     stop, threads = threading.Event(), []
 
-    def start(scenario="static-pinch", seed=0, resolution="low", duration_s=60.0):
+    def start(scenario="static-pinch", seed=0, resolution="low", duration_s=60.0,
+              lockstep=False):
         made = {"frames": {}, "crashed": []}
+        requests: "queue.Queue[threading.Event]" = queue.Queue()
+
+        def serve_steps(bridge):
+            bridge.publish()
+            while not stop.is_set():
+                try:
+                    done = requests.get(timeout=0.05)
+                except queue.Empty:
+                    continue
+                bridge.step()
+                done.set()
+
+        def step():
+            done = threading.Event()
+            requests.put(done)
+            if not done.wait(HANDSHAKE_S):
+                raise AssertionError(f"the sim thread did not step within {HANDSHAKE_S} s "
+                                     f"(crashed: {made['crashed']})")
 
         def serve():
             try:
@@ -65,8 +91,13 @@ def sim_world(cfg):
                     frames[round(first.stamp, 6)] = first
                 with world, RosNode(f"sim_{next(_names)}") as node:
                     made["bridge"] = SimBridge(world, node, cfg)
+                    if lockstep:
+                        made["step"] = step
                     made["world"] = world
-                    made["bridge"].run(stop=stop, duration_s=duration_s)
+                    if lockstep:
+                        serve_steps(made["bridge"])
+                    else:
+                        made["bridge"].run(stop=stop, duration_s=duration_s)
             except BaseException as exc:
                 made["crashed"].append(exc)
                 raise

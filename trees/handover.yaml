@@ -9,7 +9,10 @@ params:
   still_m: 0.02               # m, new window while the object's centroid moved more (still moving)
   slow_zone_m: 0.07           # m, slow down in the last 7 cm (the paper)
   slow_speed: 0.05            # m/s, speed cap inside the slow zone
-  stale_after_s: 0.1          # s, stop the arm when the newest frame is older than this
+  stale_after_s: 0.1          # s, stop the arm when the camera's newest frame is older than this
+  results_max_age_s: 0.3      # s, ... or when perception's newest results are of a frame older
+                              #    than this (stopped delivering / fell behind); every node that
+                              #    reads perception ignores results older than this
   deviation_m: 0.05           # m, abort when the object is this far from where it should be
   human_margin_m: 0.005       # m, abort when a human point is this close to the gripper's
                               #    swept volume (fingers, the gap between them, the hand)
@@ -63,12 +66,12 @@ root:
                     name: Open
                   - type: WaitForObject
                     name: WaitForObject
-                    params: {timeout_s: $detection_timeout_s}
+                    params: {timeout_s: $detection_timeout_s, max_age_s: $results_max_age_s}
                   - type: SelectGrasp
                     name: SelectGrasp
                     params: {window: $window, max_position_dev: $outlier_m,
                              max_spread: $still_m, min_clearance: $grasp_clearance_m,
-                             timeout_s: $detection_timeout_s}
+                             timeout_s: $detection_timeout_s, max_age_s: $results_max_age_s}
                   - type: parallel
                     name: Approach
                     params: {policy: SuccessOnOne}   # the servo succeeds; a monitor fails it
@@ -78,13 +81,14 @@ root:
                         params: {slow_zone: $slow_zone_m, slow_speed: $slow_speed}
                       - type: MonitorPerception
                         name: Fresh
-                        params: {max_age_s: $stale_after_s}
+                        params: {max_age_s: $stale_after_s, max_latency_s: $results_max_age_s}
                       - type: MonitorDeviation
                         name: Deviation
-                        params: {margin: $deviation_m}
+                        params: {margin: $deviation_m, max_age_s: $results_max_age_s}
                       - type: MonitorHumanProximity
                         name: HumanProximity
-                        params: {margin: $human_margin_m, approach_margin: $human_approach_m}
+                        params: {margin: $human_margin_m, approach_margin: $human_approach_m,
+                                 max_age_s: $results_max_age_s}
                   - include: deliver.yaml
               - type: sequence
                 name: Ended           # a final outcome was written: leave safely and finish

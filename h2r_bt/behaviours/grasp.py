@@ -9,8 +9,40 @@ from h2r_bt.behaviours import keys
 from h2r_bt.registry import register_behaviour
 from h2r_bt.behaviours.base import H2RBehaviour, OutcomeMixin
 from h2r_bt.behaviours.grasp_window import Grasp, filter_window
+from h2r_bt.behaviours.geometry import deproject
 from h2r_bt.behaviours.monitors import gripper_volume, human_clearance
 from h2r_bt.behaviours.perception import fresh_view
+
+
+def object_span(view, T_grasp: np.ndarray, volume: dict, stride: int = 2,
+                percentile: float = 99.0) -> float:
+    """Opening (m) the fingers need to pass either side of the object at this grasp; 0 if unseen.
+
+    The object's pixels with depth are lifted to 3-D and expressed in the TCP frame at the grasp
+    (y = closing axis, z = approach). Those in the fingers' path -- within half a finger width
+    across the closing axis and at most a finger length in front of the TCP -- must fit between
+    the pads, which sit symmetrically about the TCP: the opening needed is twice their largest
+    distance from it along the closing axis (``percentile`` drops the odd noisy edge pixel).
+    GG-CNN's width map alone can be narrower than the object, and a finger then lands on it.
+    """
+    mask = view.object_mask
+    frame = view.frame
+    if mask is None or frame is None:
+        return 0.0
+    rows, cols = np.nonzero(mask[::stride, ::stride])
+    rows, cols = rows * stride, cols * stride
+    z = frame.depth[rows, cols].astype(float)
+    valid = z > 0
+    if not valid.any():
+        return 0.0
+    cam = deproject(frame.K, rows[valid].astype(float), cols[valid].astype(float), z[valid])
+    base = cam @ frame.T_base_camera[:3, :3].T + frame.T_base_camera[:3, 3]
+    local = (base - T_grasp[:3, 3]) @ T_grasp[:3, :3]
+    path = (np.abs(local[:, 0]) <= volume["finger_width"] / 2) \
+        & (local[:, 2] <= 0.0) & (local[:, 2] >= -volume["finger_length"])
+    if not path.any():
+        return 0.0
+    return 2.0 * float(np.percentile(np.abs(local[path, 1]), percentile))
 
 
 @register_behaviour("SelectGrasp")
@@ -24,6 +56,10 @@ class SelectGrasp(H2RBehaviour, OutcomeMixin):
     ``max_spread`` (m) also starts a new window while the object's centroid moved farther than
     that from its mean over the window: the arm does not set off toward an object that is still
     being brought in.
+    With ``fit_width`` the grasp's width is raised until the gripper opens at least to the
+    object's measured span between the fingers in the newest frame (:func:`object_span`) plus
+    ``span_margin``, so the fingers pass either side of it (GG-CNN's predicted width plus the
+    gripper's width margin can be narrower; the opening stays capped at the gripper's maximum).
     A mean grasp whose gripper volume (fingers, the gap between them, the hand, swept from the
     TCP) comes within ``min_clearance`` m of a human point in the newest frame is not taken
     either (the same check as MonitorHumanProximity; negative: off).
@@ -39,6 +75,9 @@ class SelectGrasp(H2RBehaviour, OutcomeMixin):
                                      "this from its window mean (m)"),
         "min_clearance": (float, 0.015, "reject a grasp whose gripper volume is nearer a "
                                         "person than this (m); negative: off"),
+        "fit_width": (bool, True, "open at least as wide as the object's measured span "
+                                  "between the fingers ..."),
+        "span_margin": (float, 0.01, "... plus this (m, both sides together)"),
         "timeout_s": (float, 30.0, "detection fail when no window is accepted in time (s)"),
         "max_age_s": (float, 0.2, "frames older than this do not count (s)"),
     }
@@ -74,6 +113,8 @@ class SelectGrasp(H2RBehaviour, OutcomeMixin):
                                               f"object still moving ({spread * 1000:.0f} mm)")
                 self.window = []
                 self.centroids = []
+                if result.grasp is not None and p["fit_width"]:
+                    result = self.fit_width(result, view)
                 if result.grasp is not None and p["min_clearance"] >= 0 \
                         and view.human_mask is not None:
                     state = self.state()
@@ -102,6 +143,24 @@ class SelectGrasp(H2RBehaviour, OutcomeMixin):
                              f"({self.rejected} windows rejected)")
             return Status.FAILURE
         return self.say(f"window {len(self.window)}/{p['window']}, {self.rejected} rejected")
+
+    def fit_width(self, result, view):
+        """``result`` with its grasp's width raised so the gripper opens to the object's span
+        (:func:`object_span`) plus ``span_margin``."""
+        from dataclasses import replace
+
+        grasp = result.grasp
+        state = self.state()
+        T_grasp, opening = self.motion.grasp_to_tcp(grasp, state)
+        span = object_span(view, T_grasp, self.volume)
+        need = span + self.params["span_margin"] if span > 0 else 0.0
+        if need <= opening:
+            return result
+        fitted = replace(grasp, width=float(grasp.width) + need - opening)
+        _, opened = self.motion.grasp_to_tcp(fitted, state)
+        self.timeline.add(self.now(), "grasp_width_fitted", width=round(float(grasp.width), 4),
+                          span=round(span, 4), opening=round(float(opened), 4))
+        return replace(result, grasp=fitted)
 
 
 @register_behaviour("TrackGrasp")

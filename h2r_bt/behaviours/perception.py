@@ -7,6 +7,8 @@ gathering pattern). Worker threads never write the blackboard.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 from py_trees.common import Status
 
 from h2r_bt.behaviours import keys
@@ -20,7 +22,10 @@ class GatherPerception(H2RBehaviour):
     """Copy the newest consistent perception snapshot and the robot state onto the blackboard.
 
     Put it first under a memory-less root sequence so it runs at the start of every tick.
-    Always succeeds; an empty snapshot (no frame yet) becomes an empty view.
+    Always succeeds; an empty snapshot (no frame yet) becomes an empty view. When the context
+    has a camera port, the view also records the capture time of the camera's newest frame
+    (``input_stamp``): perception's results lag the camera by its processing latency, and
+    :class:`MonitorPerception` tells a silent camera from a slow pipeline with it.
     """
 
     WRITES = (keys.PERCEPTION, keys.ROBOT_STATE)
@@ -28,10 +33,19 @@ class GatherPerception(H2RBehaviour):
     def setup(self, **kwargs) -> None:
         self._last: PerceptionView | None = None
 
+    def newest_input_stamp(self):
+        camera = getattr(self.ctx, "camera", None) if self.ctx is not None else None
+        frame = camera.latest() if camera is not None else None
+        return None if frame is None else float(frame.stamp)
+
     def update(self) -> Status:
         view = from_snapshot(self.perception.snapshot())
+        stamp = self.newest_input_stamp()
+        if stamp is not None:
+            view = replace(view, input_stamp=stamp)
         last = getattr(self, "_last", None)
-        if last is not None and last.seq == view.seq and last.errors == view.errors:
+        if last is not None and last.seq == view.seq and last.errors == view.errors \
+                and last.input_stamp == view.input_stamp:
             view = last  # same frame: keep the object (the tick log records changes only)
         self._last = view
         self.write(keys.PERCEPTION, view)
@@ -87,16 +101,28 @@ class WaitForObject(H2RBehaviour, OutcomeMixin):
 
 @register_behaviour("MonitorPerception")
 class MonitorPerception(H2RBehaviour, OutcomeMixin):
-    """Stop the arm when perception goes stale; RUNNING while frames are fresh.
+    """Stop the arm when perception stops delivering; RUNNING while it keeps up.
 
-    Fails (an abort: the arm is stopped at once) when the frame behind this tick's consistent
-    snapshot is older than ``max_age_s`` on the run's clock (frames stopped, or a worker fell
-    behind or hung), or when a perception worker reports an error. Run it in parallel with any
-    motion that relies on perception.
+    Two ages on the run's clock, because perception's results always lag the camera by its
+    processing latency (about 100 ms on two CPU cores, 62.5 ms in the paper):
+
+    - the camera's newest frame (``view.input_stamp``) older than ``max_age_s``: the frames
+      stopped (camera or driver gone). This is checked against the input, not the results, so
+      the arm stops ``max_age_s`` after the last frame whatever the pipeline's latency.
+    - the frame behind this tick's results older than ``max_latency_s``: the pipeline stopped
+      delivering or fell that far behind (a worker hung or crashed, the machine is overloaded);
+      acting on older results is acting on where the person was, not where they are.
+
+    Fails (an abort: the arm is stopped at once) on either, or when a perception worker reports
+    an error. Without a camera port the two are one: the results' frame against ``max_age_s``.
+    Run it in parallel with any motion that relies on perception.
     """
 
     PARAMS = {
-        "max_age_s": (float, 0.1, "stop the arm when the newest frame is older than this (s)"),
+        "max_age_s": (float, 0.1, "stop the arm when the camera's newest frame is older than "
+                                  "this (s)"),
+        "max_latency_s": (float, 0.3, "... or when the frame behind perception's newest results "
+                                      "is older than this (s)"),
     }
 
     READS = (keys.PERCEPTION,)
@@ -104,14 +130,21 @@ class MonitorPerception(H2RBehaviour, OutcomeMixin):
 
     def update(self) -> Status:
         view = self.read(keys.PERCEPTION)
-        limit = self.params["max_age_s"]
+        limit, latency = self.params["max_age_s"], self.params["max_latency_s"]
         if view is None or view.frame is None:
             return self.abort("no camera frame")
-        age = view.age(self.now())
-        if age > limit:
-            return self.abort(f"perception stale: newest frame {age * 1000:.0f} ms old "
-                              f"(limit {limit * 1000:.0f} ms)")
+        now = self.now()
+        silent = view.input_age(now)
+        if silent > limit:
+            return self.abort(f"perception stale: newest camera frame {silent * 1000:.0f} ms "
+                              f"old (limit {limit * 1000:.0f} ms)")
+        if view.input_stamp is None:
+            latency = limit
+        age = view.age(now)
+        if age > latency:
+            return self.abort(f"perception stale: newest results are of a frame "
+                              f"{age * 1000:.0f} ms old (limit {latency * 1000:.0f} ms)")
         if view.errors:
             name, text = sorted(view.errors.items())[0]
             return self.abort(f"perception worker {name} failed: {text}")
-        return self.say(f"fresh ({age * 1000:.0f} ms)")
+        return self.say(f"fresh (camera {silent * 1000:.0f} ms, results {age * 1000:.0f} ms)")

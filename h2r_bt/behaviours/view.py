@@ -37,6 +37,15 @@ class PerceptionView:
     grasp: Optional[Grasp] = None
     errors: dict = field(default_factory=dict)  # worker name -> error text
     stale_workers: tuple = ()  # workers whose newest result is older than perception's limit
+    input_stamp: Optional[float] = None  # capture time of the camera's newest frame (the input
+    #                                      perception is working on); None: no camera port
+
+    def input_age(self, now: float) -> float:
+        """Seconds since the camera's newest frame was captured: how long the *input* has been
+        silent. Without a camera port, the age of the frame behind the results (:meth:`age`)."""
+        if self.input_stamp is None:
+            return self.age(now)
+        return float(now - self.input_stamp)
 
     @property
     def detected(self) -> bool:

@@ -135,6 +135,16 @@ class FakePerception:
         return self.view
 
 
+class FakeCamera:
+    """The Camera port: ``latest()`` is whatever frame the test put in ``self.frame``."""
+
+    def __init__(self):
+        self.frame: Optional[Frame] = None
+
+    def latest(self) -> Optional[Frame]:
+        return self.frame
+
+
 def make_frame(seq, stamp, depth_value=0.45, shape=(48, 64)):
     h, w = shape
     K_small = K.copy()

@@ -12,7 +12,8 @@ from h2r_bt.behaviours import (CloseGripper, GatherPerception, MonitorDeviation,
 from h2r_bt.behaviours.view import PerceptionView
 from h2r_bt.leaves import WaitFor
 from h2r_bt.ports import RobotError
-from scenario_fakes import make_frame, make_grasp, make_rig
+from h2r_bt.behaviours.grasp import object_span
+from scenario_fakes import FakeCamera, make_frame, make_grasp, make_rig
 
 
 @pytest.fixture(autouse=True)
@@ -190,6 +191,73 @@ def test_monitor_perception_stops_the_arm_on_stale_frames():
     assert np.all(rig.robot.dq == 0)
     assert "stale" in bb(keys.ABORT)["reason"]
     assert n < 100
+
+
+def _lagging_feed(rig, camera, lag_ticks, camera_stops_at=None, results_stop_at=None):
+    """Each tick: the camera has a new frame (until ``camera_stops_at`` s); perception's
+    results are of the frame ``lag_ticks`` ticks older (until ``results_stop_at`` s)."""
+    frames = []
+
+    def feed(i):
+        now = rig.clock.now()
+        if camera_stops_at is None or now < camera_stops_at:
+            frames.append(make_frame(i, now))
+            camera.frame = frames[-1]
+        if results_stop_at is None or now < results_stop_at:
+            f = frames[max(0, len(frames) - 1 - lag_ticks)]
+            rig.perception.view = PerceptionView(seq=f.seq, stamp=f.stamp, frame=f)
+    return feed
+
+
+def test_monitor_perception_tolerates_latency_but_stops_when_the_camera_stops():
+    # results 150 ms behind the camera (a slow pipeline) are fine; the camera going silent
+    # stops the arm max_age_s after its last frame, not max_age_s + the latency
+    rig = make_rig()
+    rig.ctx.camera = camera = FakeCamera()
+    rig.robot.dq = np.ones(7) * 0.1
+    tree = tree_of(rig, MonitorPerception("fresh", ctx=rig.ctx, max_age_s=0.1,
+                                          max_latency_s=0.3))
+    n = run(tree, rig, 200, feed=_lagging_feed(rig, camera, 4, camera_stops_at=2.0))
+    assert tree.root.status == Status.FAILURE
+    last = camera.frame.stamp
+    assert last < 2.0 and 0.1 < rig.clock.now() - last <= 0.1 + 2 * rig.dt
+    assert np.all(rig.robot.dq == 0)
+    assert "camera frame" in bb(keys.ABORT)["reason"]
+    assert n < 200
+
+
+def test_monitor_perception_stops_when_the_results_stop_while_the_camera_runs():
+    rig = make_rig()
+    rig.ctx.camera = camera = FakeCamera()
+    tree = tree_of(rig, MonitorPerception("fresh", ctx=rig.ctx, max_age_s=0.1,
+                                          max_latency_s=0.3))
+    run(tree, rig, 200, feed=_lagging_feed(rig, camera, 1, results_stop_at=2.0))
+    assert tree.root.status == Status.FAILURE
+    assert 2.0 + 0.3 - 2 * rig.dt < rig.clock.now() <= 2.0 + 0.3 + 2 * rig.dt
+    assert "results" in bb(keys.ABORT)["reason"]
+
+
+def test_object_span_is_the_opening_the_fingers_need():
+    # a 3 cm wide face 0.45 m in front of the camera: the fingers must open 3 cm about the TCP
+    frame = make_frame(0, 0.0, 0.45)
+    h, w = frame.depth.shape
+    half_px = int(round(0.015 * frame.K[0, 0] / 0.45))
+    mask = np.zeros((h, w), bool)
+    cu = int(frame.K[0, 2])
+    mask[:, cu - half_px:cu + half_px + 1] = True
+    view = PerceptionView(seq=0, stamp=0.0, frame=frame, object_mask=mask)
+    volume = {"finger_width": 0.022, "finger_length": 0.054}
+    # TCP frame at the face's centre, 1 cm beyond it: y (closing) = base y, z = base x
+    T = np.eye(4)
+    T[:3, :3] = np.column_stack([[0, 0, 1.0], [0, 1.0, 0], [1.0, 0, 0]]) @ np.diag([-1, 1, 1])
+    T[:3, 3] = [0.46, 0.0, 0.3]
+    assert object_span(view, T, volume, stride=1) == pytest.approx(0.03, abs=0.002)
+    T_off = T.copy()
+    T_off[1, 3] = 0.01  # 1 cm off centre: the far side is 2.5 cm away, so 5 cm
+    assert object_span(view, T_off, volume, stride=1) == pytest.approx(0.05, abs=0.002)
+    T_far = T.copy()
+    T_far[0, 3] = 0.55  # TCP 10 cm beyond the face: it is behind the fingers, nothing to pass
+    assert object_span(view, T_far, volume, stride=1) == 0.0
 
 
 def test_monitor_perception_aborts_on_a_worker_error():

@@ -8,6 +8,10 @@ handover with 640x480 rendering and perception at 30 fps.
 
 from __future__ import annotations
 
+import json
+import os
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -22,14 +26,25 @@ _cache: dict = {}
 
 
 def run(tree: str, scenario: str, *sets: str):
-    """Run once per (tree, scenario, sets) and keep the session's result and trace."""
+    """Run once per (tree, scenario, sets) and keep the session's result and trace.
+
+    With ``H2R_SCENARIO_LOGS=DIR`` each run also leaves ``DIR/<scenario>-<tree>.jsonl`` (the
+    tick log, for ``h2r replay``) and ``DIR/<scenario>-<tree>.json`` (the result) to diagnose a
+    failure without running it again."""
     key = (tree, scenario, sets)
     if key not in _cache:
-        session = Session(TREES[tree], scenario, seed=SEED, sets=sets, lockstep=True)
+        logs = os.environ.get("H2R_SCENARIO_LOGS")
+        stem = Path(logs) / f"{scenario}-{tree}" if logs else None
+        if stem is not None:
+            stem.parent.mkdir(parents=True, exist_ok=True)
+        session = Session(TREES[tree], scenario, seed=SEED, sets=sets, lockstep=True,
+                          log=None if stem is None else str(stem) + ".jsonl")
         try:
             result = session.run()
         finally:
             session.close()
+        if stem is not None:
+            Path(str(stem) + ".json").write_text(json.dumps(result, indent=1))
         _cache[key] = (result, session.trace)
     return _cache[key]
 

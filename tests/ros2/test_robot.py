@@ -1,7 +1,6 @@
 """Ros2Robot over real rclpy topics: state in, commands out, watchdog, recovery service."""
 
 import threading
-import time
 
 import numpy as np
 import pytest
@@ -15,7 +14,21 @@ from h2r_bt.ros2 import convert
 from h2r_bt.ros2.node import qos
 from h2r_bt.ros2.robot import Ros2Robot
 
-from ros2_helpers import fake_fk, wait_until
+from ros2_helpers import HANDSHAKE_S, fake_fk, wait_until
+
+# Tests about data (not the watchdog) give the robot a wall clock that stands still: a loaded
+# machine that delays callbacks past watchdog.max_age_s must not turn the state they check
+# into a 'communication' error. The watchdog tests move their clock by hand.
+STILL = lambda: 0.0  # noqa: E731
+MARK_WIDTH = 0.0123   # a finger width no other published state has
+
+
+def drain(driver, robot, stamp):
+    """Publish one marker state and wait until it was processed: per topic, reliable messages
+    arrive in order, so every state published before it has been processed too."""
+    driver.publish_state(stamp, np.zeros(7), np.zeros(7), width=MARK_WIDTH)
+    wait_until(lambda: (s := robot.state()).stamp == stamp
+               and s.gripper_width == pytest.approx(MARK_WIDTH), timeout=HANDSHAKE_S)
 
 
 class FakeDriver:
@@ -60,7 +73,7 @@ class FakeDriver:
 
 def test_reads_joint_states_wrench_and_error(cfg, nodes):
     ros, peer = nodes("robot"), nodes("driver")
-    robot = Ros2Robot(ros.node, cfg, fk=fake_fk, camera_fk=fake_fk)
+    robot = Ros2Robot(ros.node, cfg, fk=fake_fk, camera_fk=fake_fk, wall=STILL)
     assert isinstance(robot, Robot)
     assert robot.state().error.kind == "communication"        # nothing received yet
     driver = FakeDriver(peer, cfg)
@@ -114,7 +127,7 @@ def test_stale_joint_states_report_communication(cfg, nodes):
     wait_until(lambda: robot._vel_pub.get_subscription_count() > 0)
     wait_until(lambda: robot.state().error is None,
                action=lambda: driver.publish_state(1.0, np.zeros(7), np.zeros(7)))
-    time.sleep(0.3)  # let the repeated publications above drain before the clock moves
+    drain(driver, robot, 1.05)  # the repeated publications above are all in before the clock moves
     max_age = cfg["robot"]["watchdog"]["max_age_s"]
     wall[0] += 0.9 * max_age
     assert robot.state().error is None
@@ -138,14 +151,12 @@ def test_missing_or_stale_finger_states_report_communication(cfg, nodes):
     assert err.kind == "communication" and "no finger joint states" in err.message
     wait_until(lambda: robot.state().error is None,
                action=lambda: driver.publish_state(1.0, np.zeros(7), np.zeros(7)))
-    time.sleep(0.3)  # drain
+    drain(driver, robot, 1.05)
     wall[0] += 0.9 * cfg["robot"]["watchdog"]["max_age_s"]
     only_arm()
     wait_until(lambda: robot.state().q is not None and robot._arm_wall == wall[0])
     assert robot.state().error is None
-    # past the finger limit whichever full state was the last one processed (a late one from the
-    # drain may carry the previous wall time)
-    wall[0] += 1.5 * cfg["robot"]["watchdog"]["max_gripper_age_s"]
+    wall[0] += cfg["robot"]["watchdog"]["max_gripper_age_s"]   # the fingers' last: the marker
     only_arm()
     wait_until(lambda: robot._arm_wall == wall[0])
     err = robot.state().error
@@ -154,7 +165,7 @@ def test_missing_or_stale_finger_states_report_communication(cfg, nodes):
 
 def test_recover_calls_the_service(cfg, nodes):
     ros, peer = nodes("robot"), nodes("driver")
-    robot = Ros2Robot(ros.node, cfg, fk=fake_fk, camera_fk=fake_fk)
+    robot = Ros2Robot(ros.node, cfg, fk=fake_fk, camera_fk=fake_fk, wall=STILL)
     driver = FakeDriver(peer, cfg)
     driver.error.publish(String(data="joint_velocity_limit: joint 2"))
     wait_until(lambda: robot.state().error and robot.state().error.kind == "joint_velocity_limit",
@@ -198,7 +209,7 @@ def test_default_fk_is_the_control_kinematics(cfg, nodes):
     from h2r_bt.config import load_config
 
     ros, peer = nodes("robot"), nodes("driver")
-    robot = Ros2Robot(ros.node, cfg)
+    robot = Ros2Robot(ros.node, cfg, wall=STILL)
     driver = FakeDriver(peer, cfg)
     q = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.8])
     state = wait_until(lambda: (s := robot.state()).error is None and s,

@@ -14,35 +14,38 @@ from h2r_bt.behaviours.monitors import gripper_volume, human_clearance
 from h2r_bt.behaviours.perception import fresh_view
 
 
-def object_span(view, T_grasp: np.ndarray, volume: dict, stride: int = 2,
-                percentile: float = 99.0) -> float:
-    """Opening (m) the fingers need to pass either side of the object at this grasp; 0 if unseen.
+def object_extent(view, T_grasp: np.ndarray, volume: dict, stride: int = 2,
+                  percentile: float = 1.0):
+    """``(lo, hi)``: where the object is along the closing axis, in m from the TCP, between the
+    fingers' paths at this grasp; None when none of it is seen there.
 
     The object's pixels with depth are lifted to 3-D and expressed in the TCP frame at the grasp
     (y = closing axis, z = approach). Those in the fingers' path -- within half a finger width
     across the closing axis and at most a finger length in front of the TCP -- must fit between
-    the pads, which sit symmetrically about the TCP: the opening needed is twice their largest
-    distance from it along the closing axis (``percentile`` drops the odd noisy edge pixel).
-    GG-CNN's width map alone can be narrower than the object, and a finger then lands on it.
+    the pads; ``lo``/``hi`` are their ``percentile`` / 100 - ``percentile`` percentiles along y
+    (the odd noisy edge pixel does not count). GG-CNN's grasp pixel and width are estimates: the
+    fingers, which sit symmetrically about the TCP, can be too narrow for the object or off its
+    middle, and a finger then lands on it (or pushes it out of the holding hand).
     """
     mask = view.object_mask
     frame = view.frame
     if mask is None or frame is None:
-        return 0.0
+        return None
     rows, cols = np.nonzero(mask[::stride, ::stride])
     rows, cols = rows * stride, cols * stride
     z = frame.depth[rows, cols].astype(float)
     valid = z > 0
     if not valid.any():
-        return 0.0
+        return None
     cam = deproject(frame.K, rows[valid].astype(float), cols[valid].astype(float), z[valid])
     base = cam @ frame.T_base_camera[:3, :3].T + frame.T_base_camera[:3, 3]
     local = (base - T_grasp[:3, 3]) @ T_grasp[:3, :3]
     path = (np.abs(local[:, 0]) <= volume["finger_width"] / 2) \
         & (local[:, 2] <= 0.0) & (local[:, 2] >= -volume["finger_length"])
     if not path.any():
-        return 0.0
-    return 2.0 * float(np.percentile(np.abs(local[path, 1]), percentile))
+        return None
+    y = local[path, 1]
+    return float(np.percentile(y, percentile)), float(np.percentile(y, 100.0 - percentile))
 
 
 @register_behaviour("SelectGrasp")
@@ -56,10 +59,12 @@ class SelectGrasp(H2RBehaviour, OutcomeMixin):
     ``max_spread`` (m) also starts a new window while the object's centroid moved farther than
     that from its mean over the window: the arm does not set off toward an object that is still
     being brought in.
-    With ``fit_width`` the grasp's width is raised until the gripper opens at least to the
-    object's measured span between the fingers in the newest frame (:func:`object_span`) plus
-    ``span_margin``, so the fingers pass either side of it (GG-CNN's predicted width plus the
-    gripper's width margin can be narrower; the opening stays capped at the gripper's maximum).
+    With ``fit_object`` the grasp is fitted to the object's measured extent between the fingers
+    in the newest frame (:func:`object_extent`): moved along the closing axis to its middle, and
+    its width raised until the gripper opens at least to the extent plus ``span_margin``, so
+    both fingers pass either side of it with the same room (GG-CNN's grasp pixel can sit off the
+    middle, its width plus the gripper's width margin can be narrower than the object; the
+    opening stays capped at the gripper's maximum).
     A mean grasp whose gripper volume (fingers, the gap between them, the hand, swept from the
     TCP) comes within ``min_clearance`` m of a human point in the newest frame is not taken
     either (the same check as MonitorHumanProximity; negative: off).
@@ -75,8 +80,8 @@ class SelectGrasp(H2RBehaviour, OutcomeMixin):
                                      "this from its window mean (m)"),
         "min_clearance": (float, 0.015, "reject a grasp whose gripper volume is nearer a "
                                         "person than this (m); negative: off"),
-        "fit_width": (bool, True, "open at least as wide as the object's measured span "
-                                  "between the fingers ..."),
+        "fit_object": (bool, True, "centre the fingers on the object's measured extent "
+                                   "between them and open at least that wide ..."),
         "span_margin": (float, 0.01, "... plus this (m, both sides together)"),
         "timeout_s": (float, 30.0, "detection fail when no window is accepted in time (s)"),
         "max_age_s": (float, 0.2, "frames older than this do not count (s)"),
@@ -113,8 +118,8 @@ class SelectGrasp(H2RBehaviour, OutcomeMixin):
                                               f"object still moving ({spread * 1000:.0f} mm)")
                 self.window = []
                 self.centroids = []
-                if result.grasp is not None and p["fit_width"]:
-                    result = self.fit_width(result, view)
+                if result.grasp is not None and p["fit_object"]:
+                    result = self.fit_object(result, view)
                 if result.grasp is not None and p["min_clearance"] >= 0 \
                         and view.human_mask is not None:
                     state = self.state()
@@ -144,22 +149,26 @@ class SelectGrasp(H2RBehaviour, OutcomeMixin):
             return Status.FAILURE
         return self.say(f"window {len(self.window)}/{p['window']}, {self.rejected} rejected")
 
-    def fit_width(self, result, view):
-        """``result`` with its grasp's width raised so the gripper opens to the object's span
-        (:func:`object_span`) plus ``span_margin``."""
+    def fit_object(self, result, view):
+        """``result`` with its grasp centred on the object's extent between the fingers
+        (:func:`object_extent`) and wide enough for it plus ``span_margin``."""
         from dataclasses import replace
 
         grasp = result.grasp
         state = self.state()
         T_grasp, opening = self.motion.grasp_to_tcp(grasp, state)
-        span = object_span(view, T_grasp, self.volume)
-        need = span + self.params["span_margin"] if span > 0 else 0.0
-        if need <= opening:
+        extent = object_extent(view, T_grasp, self.volume)
+        if extent is None:
             return result
-        fitted = replace(grasp, width=float(grasp.width) + need - opening)
+        lo, hi = extent
+        centre = (lo + hi) / 2
+        need = (hi - lo) + self.params["span_margin"]
+        fitted = replace(grasp, position=np.asarray(grasp.position) + centre * T_grasp[:3, 1],
+                         width=float(grasp.width) + max(0.0, need - opening))
         _, opened = self.motion.grasp_to_tcp(fitted, state)
-        self.timeline.add(self.now(), "grasp_width_fitted", width=round(float(grasp.width), 4),
-                          span=round(span, 4), opening=round(float(opened), 4))
+        self.timeline.add(self.now(), "grasp_fitted", shift=round(centre, 4),
+                          width=round(float(grasp.width), 4), span=round(hi - lo, 4),
+                          opening=round(float(opened), 4))
         return replace(result, grasp=fitted)
 
 
@@ -168,13 +177,18 @@ class TrackGrasp(H2RBehaviour):
     """Closed loop: keep re-selecting the grasp from fresh frames while approaching; freeze late.
 
     A sliding window of the last ``window`` grasps (and object centroids) is filtered as in
-    :class:`SelectGrasp`. The grasp only moves *sideways* -- across the approach axis; along it
-    a re-selected surface point moves whenever the camera sees the object from a new angle (and
-    the hand would be driven into the object), and an object moving along it is
-    MonitorDeviation's business -- keeping its orientation and width. An update is taken only when it is the same grasp on a
-    moved object: its sideways displacement from where tracking started matches the object
+    :class:`SelectGrasp`. The grasp keeps its orientation and width and moves with the object:
+    by the displacement of the object's centroid (window mean) since tracking started, once that
+    exceeds ``deadband`` m (smaller drifts are the view changing). The re-selected grasps only
+    confirm the move: their surface point jumps around as the camera sees the object from new
+    angles, so their position is never taken, and along the approach axis not even compared (a
+    surface point moves along the viewing ray whenever the view changes; taking it would drive
+    the hand into the object). Following the centroid along the axis as well matters: an object
+    lifted or pulled toward the robot otherwise leaves the target inside it and the holding
+    hand inside the gripper's path. An update is taken only when it is the same grasp on a
+    moved object: the re-selected grasp's displacement across the approach axis matches the
     centroid's within ``consistency`` m in every axis (a re-selection that jumps to another spot
-    of a still object is ignored), it moves at most ``max_jump`` m, and the gripper volume stays
+    of a still object is ignored), the target moves at most ``max_jump`` m, and the gripper volume stays
     ``min_clearance`` m from any person (as in SelectGrasp). Once the TCP is within
     ``freeze_distance`` m of the grasp it is frozen for the rest of the approach
     (``grasp_frozen``): the camera nears its blind zone. Always RUNNING: losing perception is
@@ -235,15 +249,16 @@ class TrackGrasp(H2RBehaviour):
                                p["min_kept"])
         new = None
         if result.grasp is not None:
-            # across the approach axis only: the TCP's depth along it stays what was chosen
+            # the re-selected grasp is compared across the approach axis only (see above)
             T_grasp, _ = self.motion.grasp_to_tcp(current, self.state())
             axis = T_grasp[:3, 2]
             sideways = np.eye(3) - np.outer(axis, axis)
+            moved = np.mean(self.centroids, axis=0) - self.reference[1]
             moved_grasp = sideways @ (result.grasp.position - self.reference[0])
-            moved_object = sideways @ (np.mean(self.centroids, axis=0) - self.reference[1])
+            moved_object = sideways @ moved
             # the object's move (its centroid) drives the grasp; re-selected grasps only confirm
             # it, and centroid drift below the deadband (the view changing) moves nothing
-            shift = moved_object if np.linalg.norm(moved_object) > p["deadband"] else 0 * axis
+            shift = moved if np.linalg.norm(moved) > p["deadband"] else 0 * axis
             step = self.reference[0] + shift - current.position
             if np.max(np.abs(moved_grasp - moved_object)) <= p["consistency"] \
                     and np.linalg.norm(step) <= p["max_jump"]:

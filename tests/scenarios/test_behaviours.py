@@ -12,7 +12,7 @@ from h2r_bt.behaviours import (CloseGripper, GatherPerception, MonitorDeviation,
 from h2r_bt.behaviours.view import PerceptionView
 from h2r_bt.leaves import WaitFor
 from h2r_bt.ports import RobotError
-from h2r_bt.behaviours.grasp import object_span
+from h2r_bt.behaviours.grasp import object_extent
 from scenario_fakes import FakeCamera, make_frame, make_grasp, make_rig
 
 
@@ -237,8 +237,8 @@ def test_monitor_perception_stops_when_the_results_stop_while_the_camera_runs():
     assert "results" in bb(keys.ABORT)["reason"]
 
 
-def test_object_span_is_the_opening_the_fingers_need():
-    # a 3 cm wide face 0.45 m in front of the camera: the fingers must open 3 cm about the TCP
+def test_object_extent_is_where_the_fingers_must_pass():
+    # a 3 cm wide face 0.45 m in front of the camera: 1.5 cm either side of a centred TCP
     frame = make_frame(0, 0.0, 0.45)
     h, w = frame.depth.shape
     half_px = int(round(0.015 * frame.K[0, 0] / 0.45))
@@ -251,13 +251,15 @@ def test_object_span_is_the_opening_the_fingers_need():
     T = np.eye(4)
     T[:3, :3] = np.column_stack([[0, 0, 1.0], [0, 1.0, 0], [1.0, 0, 0]]) @ np.diag([-1, 1, 1])
     T[:3, 3] = [0.46, 0.0, 0.3]
-    assert object_span(view, T, volume, stride=1) == pytest.approx(0.03, abs=0.002)
+    lo, hi = object_extent(view, T, volume, stride=1)
+    assert lo == pytest.approx(-0.015, abs=0.001) and hi == pytest.approx(0.015, abs=0.001)
     T_off = T.copy()
-    T_off[1, 3] = 0.01  # 1 cm off centre: the far side is 2.5 cm away, so 5 cm
-    assert object_span(view, T_off, volume, stride=1) == pytest.approx(0.05, abs=0.002)
+    T_off[1, 3] = 0.01  # TCP 1 cm off centre (+y): the face lies from -2.5 to +0.5 cm
+    lo, hi = object_extent(view, T_off, volume, stride=1)
+    assert lo == pytest.approx(-0.025, abs=0.001) and hi == pytest.approx(0.005, abs=0.001)
     T_far = T.copy()
     T_far[0, 3] = 0.55  # TCP 10 cm beyond the face: it is behind the fingers, nothing to pass
-    assert object_span(view, T_far, volume, stride=1) == 0.0
+    assert object_extent(view, T_far, volume, stride=1) is None
 
 
 def test_monitor_perception_aborts_on_a_worker_error():
@@ -397,10 +399,28 @@ def test_restart_and_recovery_accounting():
     assert resume.status == Status.SUCCESS and bb(keys.OUTCOME) == "safety_stop"
 
 
-def _tracked_view(rig, seq, grasp_y, object_y):
-    g = make_grasp([0.45, grasp_y, 0.3], seq=seq, stamp=rig.clock.now())
+def _tracked_view(rig, seq, grasp_y, object_y, grasp_x=0.45, object_x=0.5):
+    g = make_grasp([grasp_x, grasp_y, 0.3], seq=seq, stamp=rig.clock.now())
     v = view_with(seq, rig.clock.now(), grasp=g)
-    return PerceptionView(**{**v.__dict__, "object_centroid": np.array([0.5, object_y, 0.3])})
+    return PerceptionView(**{**v.__dict__,
+                             "object_centroid": np.array([object_x, object_y, 0.3])})
+
+
+def test_track_grasp_follows_the_object_along_the_approach_axis_by_its_centroid():
+    # the approach axis is base x here: the object comes 1 cm per frame toward the robot; the
+    # re-selected surface point jumps along the axis (view changes) and is not what is followed
+    rig = make_rig()
+    py_trees.blackboard.Blackboard.set("/" + keys.GRASP, make_grasp([0.45, 0.0, 0.3]))
+    py_trees.blackboard.Blackboard.set("/" + keys.APPROACH, {"distance": 0.3})
+    tree = tree_of(rig, TrackGrasp("track", ctx=rig.ctx, window=3))
+    for i in range(7):
+        jitter = 0.02 * (i % 2)
+        rig.perception.view = _tracked_view(rig, i, 0.0, 0.0, grasp_x=0.45 - 0.01 * i + jitter,
+                                            object_x=0.5 - 0.01 * i)
+        tree.tick()
+        rig.step()
+    assert np.isclose(bb(keys.GRASP).position[0], 0.45 - 0.05)  # centroid mean: 4, 5, 6 cm
+    assert np.isclose(bb(keys.GRASP).position[1], 0.0)
 
 
 def test_track_grasp_follows_a_moving_object_then_freezes():
@@ -432,6 +452,39 @@ def test_track_grasp_ignores_a_jump_to_another_spot_of_a_still_object():
         tree.tick()
         rig.step()
     assert np.isclose(bb(keys.GRASP).position[1], 0.0)
+
+
+def test_select_grasp_centres_the_fingers_on_the_object_and_opens_for_it():
+    # GG-CNN's grasp sits 5 mm off the middle of a 2 cm face and asks for 1 cm: the grasp is
+    # moved to the middle and opened to 2 cm + span_margin
+    rig = make_rig()
+
+    def grasp_to_tcp(grasp, state):  # the TCP convention: y = the closing axis (R's x)
+        close, approach = grasp.R[:, 0], grasp.R[:, 2]
+        T = np.eye(4)
+        T[:3, :3] = np.column_stack([np.cross(close, approach), close, approach])
+        T[:3, 3] = grasp.position
+        return T, grasp.width
+
+    rig.motion.grasp_to_tcp = grasp_to_tcp
+    tree = tree_of(rig, SelectGrasp("select", ctx=rig.ctx, span_margin=0.01))
+    frame = make_frame(0, 0.0, 0.45)
+    half_px = int(round(0.01 * frame.K[0, 0] / 0.45))
+    cu = int(frame.K[0, 2])
+    mask = np.zeros(frame.depth.shape, bool)
+    mask[:, cu - half_px:cu + half_px + 1] = True
+    for i in range(5):
+        g = make_grasp([0.45, 0.005, 0.3], seq=i, stamp=rig.clock.now(), width=0.01)
+        f = make_frame(i, rig.clock.now(), 0.45)
+        rig.perception.view = PerceptionView(seq=i, stamp=f.stamp, frame=f, grasp=g,
+                                             object_mask=mask,
+                                             object_centroid=np.array([0.45, 0.0, 0.3]))
+        tree.tick()
+        rig.step()
+    assert tree.root.status == Status.SUCCESS
+    grasp = bb(keys.GRASP)
+    assert grasp.position[1] == pytest.approx(0.0, abs=0.001)
+    assert grasp.width == pytest.approx(0.03, abs=0.002)  # this fake opens to the width
 
 
 def test_select_grasp_refuses_a_grasp_next_to_a_person():

@@ -1,11 +1,15 @@
 """Human segmentation: two independent methods, as in the paper (either one's pixels count).
 
-- :class:`SkinHandSegmenter` (hand and fingers): a fixed skin-chroma model (an ellipse in
-  YCrCb's Cr/Cb plane, Mahalanobis distance) with hysteresis — sure-skin pixels seed, likely-skin
-  pixels 8-connected to them join, which recovers the blended colours at finger edges (and
-  specular highlights, matched by a second chroma model for bright pixels) — fused
-  with depth: only pixels with a reading nearer than ``max_depth`` count, and pixels next to the
-  skin at the same depth (within ``depth_grow_m``) join too.
+- :class:`SkinHandSegmenter` (hand and fingers): a fixed skin-colour model — an ellipse in
+  *log-chromaticity* (log R/G, log B/G; Mahalanobis distance), which shading does not move (a
+  darker face of the same surface scales R, G and B alike) — with hysteresis: sure-skin pixels
+  seed, likely-skin pixels 8-connected to them join, which recovers the blended colours at
+  finger edges (and specular highlights, matched by a second, YCrCb model for bright pixels) —
+  fused with depth: only pixels with a reading nearer than ``max_depth`` count, and pixels next
+  to the skin at the same depth (within ``depth_grow_m``) whose colour is still near skin
+  (``grow_sigma``) join too. YCrCb's Cr/Cb are *not* shading-invariant (they scale with
+  brightness), so a dark brown box or a peach lands on bright skin there; in log-chromaticity
+  they are many sigmas apart (see perception/README.md, "The skin model").
 - :class:`LayerBodySegmenter` (the person behind and around the object): the depth layer
   behind the handover area (from ``seed_behind_m`` behind the nearest things — the object and
   the hand — within ``seed_min_depth``..``seed_start_max``, up to ``seed_max_depth``: torso,
@@ -95,13 +99,39 @@ class ChromaModel:
         return (u * u - 2 * self.rho * u * v + v * v) / (1 - self.rho ** 2)
 
 
+_LOG = np.log(np.arange(256, dtype=np.float32) + 1.0)  # log(v + 1) of every 8-bit value
+
+
+def log_chroma(rgb: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(log R/G, log B/G) of an 8-bit RGB image (float32; +1 keeps black finite). A common
+    brightness factor on R, G and B — shading, or the camera's gamma of it — cancels out."""
+    lg = _LOG[rgb[..., 1]]
+    return _LOG[rgb[..., 0]] - lg, _LOG[rgb[..., 2]] - lg
+
+
+class LogChromaModel:
+    """An ellipse in log-chromaticity: mean, sigmas and correlation of (log R/G, log B/G)."""
+
+    def __init__(self, cfg: dict):
+        self.rg, self.bg = float(cfg["log_rg_mean"]), float(cfg["log_bg_mean"])
+        self.srg, self.sbg = float(cfg["log_rg_sigma"]), float(cfg["log_bg_sigma"])
+        self.rho = float(cfg["corr"])
+
+    def distance2(self, rgb: np.ndarray) -> np.ndarray:
+        """Squared Mahalanobis distance of each pixel of an 8-bit RGB image."""
+        lrg, lbg = log_chroma(rgb)
+        u = (lrg - self.rg) / self.srg
+        v = (lbg - self.bg) / self.sbg
+        return (u * u - 2 * self.rho * u * v + v * v) / (1 - self.rho ** 2)
+
+
 class SkinHandSegmenter:
     """Hands and fingers by skin chroma fused with depth (see module docstring)."""
 
     def __init__(self, cfg: dict, step: int, desk: Desk):
         self.step = int(step)
         self.desk = desk
-        self.skin = ChromaModel(cfg)
+        self.skin = LogChromaModel(cfg["skin"])
         hl = cfg["highlight"]
         self.highlight = ChromaModel(hl)
         self.highlight_luma = float(hl["min_luma"])
@@ -111,15 +141,16 @@ class SkinHandSegmenter:
         self.min_luma = float(cfg["min_luma"])
         self.max_depth = float(cfg["max_depth"])
         self.grow = float(cfg["depth_grow_m"])
+        self.grow2 = float(cfg["grow_sigma"]) ** 2
         self.min_area = int(cfg["min_area_px"])
         self.margin = float(cfg["margin_m"])
 
     def __call__(self, frame: Frame) -> HumanMask:
         s = self.step
         rgb, depth = _sub(frame, s)
-        ycc = cv2.cvtColor(rgb, cv2.COLOR_RGB2YCrCb).astype(np.float32)
+        ycc = cv2.cvtColor(rgb, cv2.COLOR_RGB2YCrCb)
         luma = ycc[..., 0]
-        m2 = self.skin.distance2(ycc)
+        m2 = self.skin.distance2(rgb)
         usable = (depth > 0) & (depth < self.max_depth) & (luma >= self.min_luma)
         usable &= ~self.desk.mask(depth, frame.K, frame.T_base_camera, s)
         weak = usable & (m2 <= self.weak2)
@@ -127,18 +158,20 @@ class SkinHandSegmenter:
         # get their own chroma model, kept apart from white and yellow objects.
         bright = usable & (luma >= self.highlight_luma) & ~weak
         if bright.any():
-            weak[bright] = self.highlight.distance2(ycc[bright]) <= self.highlight2
+            weak[bright] = self.highlight.distance2(ycc[bright].astype(np.float32)) <= self.highlight2
         n, labels, stats, _ = cv2.connectedComponentsWithStats(weak.view(np.uint8), connectivity=8)
         keep = np.bincount(labels[usable & (m2 <= self.strong2)], minlength=n) > 0
         keep[0] = False
         keep &= stats[:, cv2.CC_STAT_AREA] >= self.min_area
         mask = keep[labels]
         if mask.any() and self.grow > 0:
-            # Neighbours at the skin's depth (finger rims with mixed colour) join the hand.
+            # Neighbours at the skin's depth whose colour is still near skin (finger rims, the
+            # skin's colour blended with what is behind) join the hand; a differently coloured
+            # object touching the finger at the same depth does not.
             k = np.ones((3, 3), np.uint8)
             dmax = cv2.dilate(np.where(mask, depth, 0).astype(np.float32), k)
             dmin = -cv2.dilate(np.where(mask, -depth, -1e6).astype(np.float32), k)
-            ring = (dmax > 0) & ~mask & (depth > 0)
+            ring = (dmax > 0) & ~mask & (depth > 0) & (m2 <= self.grow2)
             mask |= ring & (depth <= dmax + self.grow) & (depth >= dmin - self.grow)
         return HumanMask(_finish(mask, depth, frame, s, self.margin), "skin")
 

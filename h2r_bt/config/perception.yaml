@@ -40,24 +40,24 @@ segmentation:
   desk_margin: 0.02          # m
   hand:
     backend: skin            # skin (colour model fused with depth) | onnx (user network)
-    # Skin model: an ellipse in YCrCb chroma (Cr, Cb), Mahalanobis distance; strong pixels seed,
-    # weak pixels join when 8-connected to a seed (hysteresis catches finger edges).
-    # Calibrated on the simulated person's skin (measured mean/std over shaded skin pixels);
-    # for a real partner, measure yours (perception/README.md, "Calibrating the skin model").
-    cr_mean: 150.5
-    cb_mean: 105.0
-    cr_sigma: 5.5
-    cb_sigma: 5.5
-    cr_cb_corr: -0.6         # Cr/Cb correlation of skin chroma
+    # Skin model: an ellipse in log-chromaticity (log R/G, log B/G), Mahalanobis distance —
+    # shading-invariant, unlike YCrCb's Cr/Cb (which put a dark brown box on bright skin).
+    # Strong pixels seed, weak pixels join when 8-connected to a seed (hysteresis catches finger
+    # edges). Measured on the simulated person: robust statistics of the truth human pixels
+    # within 5 cm of the object (`python -m perception.calibrate_skin`); for a real partner,
+    # measure yours (perception/README.md, "The skin model").
+    skin: {log_rg_mean: 0.1607, log_bg_mean: -0.2118, log_rg_sigma: 0.1212, log_bg_sigma: 0.0197,
+           corr: -0.026}
     strong_sigma: 2.5        # Mahalanobis radius of sure skin
     weak_sigma: 3.0          # ... of possible skin (kept only when connected to sure skin)
     min_luma: 40             # darker pixels are not judged (no chroma in shadows)
-    # Specular highlights on skin (luma >= min_luma): washed-out chroma with its own ellipse,
-    # joining like weak pixels; apart from white (Cr=Cb=128) and yellow objects.
+    # Specular highlights on skin (luma >= min_luma): washed-out chroma with its own ellipse
+    # (YCrCb), joining like weak pixels; apart from white (Cr=Cb=128) and yellow objects.
     highlight: {min_luma: 225, cr_mean: 140.0, cb_mean: 105.0, cr_sigma: 6.0, cb_sigma: 6.0,
                 cr_cb_corr: -0.7, sigma: 3.0}
     max_depth: 1.5           # m, skin beyond this is not the handover partner's hand
-    depth_grow_m: 0.02       # also take non-skin pixels within this depth of touching skin (finger edges)
+    depth_grow_m: 0.02       # also take pixels within this depth of touching skin (finger edges) ...
+    grow_sigma: 6.0          # ... whose colour is within this Mahalanobis radius of skin (not an object's)
     min_area_px: 30          # at working resolution: smaller skin specks are noise
     margin_m: 0.004          # grow the final mask by this much (at the hand's depth)
     onnx: {model: null, engine: onnxruntime, input_size: [256, 256], threshold: 0.5, class_index: 1}

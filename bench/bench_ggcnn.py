@@ -1,12 +1,16 @@
-"""GG-CNN benchmark: inference latency per backend and held-out Cornell accuracy -> JSON.
+"""GG-CNN benchmark: inference latency per backend, each in its own process, and held-out accuracy.
 
     python bench/bench_ggcnn.py --out bench/results/ggcnn.json [--iters 200] [--threads 2]
 
-For each backend (plain torch, torch channels-last with fused heads, ONNX Runtime, OpenCV DNN):
-forward-pass ms (median, p99) on a 300x300 input, the full ``GraspNet.predict`` ms (hole
-filling, normalisation, forward, post-processing), the largest output difference to plain torch,
-and the speed-up over plain torch. Accuracy: the Cornell metric on the held-out test split.
-Numbers depend on the machine's load: run it on an idle machine.
+Every backend (``perception.ggcnn.backends.BACKENDS``) is loaded and timed in a fresh Python
+process (``--worker NAME``), one after the other, so no backend's thread pool (ONNX Runtime's
+spinning workers, torch's OpenMP team, OpenCV's pool) can slow another: in one process they did
+(torch 364 ms in the old bench, 37 ms alone). Per backend: forward-only ms (the backend call on a
+prepared float32 [1,1,300,300] input) and full ``GraspNet.predict`` ms on a clean frame and on
+one with D435-like holes (inpainting), each as median / p99 / mean; the largest raw-output
+difference to plain torch; the speed-up over plain torch. The load average is recorded before
+and after each worker: on a shared machine, quote medians with the load. Accuracy: the Cornell
+metric on the held-out test split, computed in the parent after all timings.
 """
 
 from __future__ import annotations
@@ -15,7 +19,9 @@ import argparse
 import json
 import os
 import platform
+import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -23,87 +29,154 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 import numpy as np  # noqa: E402
-import torch  # noqa: E402
 
 from h2r_bt.config import load_config  # noqa: E402
-from perception.ggcnn.backends import BACKENDS, make_backend, max_difference  # noqa: E402
-from perception.ggcnn.inference import GraspNet, default_weights_path, normalise  # noqa: E402
 
 
 def _stats(ts):
     a = np.asarray(ts) * 1000.0
     return {"median_ms": round(float(np.median(a)), 3), "p99_ms": round(float(np.percentile(a, 99)), 3),
-            "mean_ms": round(float(a.mean()), 3)}
+            "mean_ms": round(float(a.mean()), 3), "n": len(a)}
+
+
+def _timed(f, iters: int, warmup: int):
+    for _ in range(warmup):
+        f()
+    ts = []
+    for _ in range(iters):
+        t = time.perf_counter()
+        f()
+        ts.append(time.perf_counter() - t)
+    return _stats(ts)
+
+
+def bench_frames(cfg: dict):
+    """(clean depth, depth with holes), float32 metres, from the first held-out test image."""
+    from perception.ggcnn.train import ensure_split
+
+    split = ensure_split(cfg, "test", quiet=True)
+    clean = split.depth_m(0)
+    rng = np.random.default_rng(0)
+    holes = clean.copy()
+    holes[rng.random(clean.shape) < 0.01] = 0.0            # speckle
+    holes[100:140, 180:184] = 0.0                          # a stereo-shadow band
+    holes[200:230, 60:90][rng.random((30, 30)) < 0.5] = np.nan  # a dark patch
+    return clean, holes
+
+
+def worker(args) -> int:
+    """Time one backend in this process and print one JSON line; raw outputs go to --raw-out."""
+    cfg = load_config("ggcnn")
+    if args.threads:
+        cfg["inference"]["threads"] = args.threads
+    from perception.ggcnn.inference import GraspNet, normalise
+
+    load0 = os.getloadavg()[0]
+    t = time.perf_counter()
+    net = GraspNet.load(args.weights, backend=args.worker, cfg=cfg)
+    load_s = time.perf_counter() - t
+    clean, holes = bench_frames(cfg)
+    x = np.ascontiguousarray(normalise(clean, float(cfg["preprocess"]["clip"]), net.input_scale)[None, None])
+    out = {
+        "backend": net.backend_name,
+        "load_s": round(load_s, 2),
+        "forward": _timed(lambda: net.backend(x), args.iters, args.warmup),
+        "predict": _timed(lambda: net.predict(clean), args.iters, args.warmup),
+        "predict_holes": _timed(lambda: net.predict(holes), max(10, args.iters // 4), 3),
+        "loadavg_before_after": [round(load0, 2), round(os.getloadavg()[0], 2)],
+    }
+    np.save(args.raw_out, np.stack(net.backend(x)))
+    print(json.dumps(out))
+    return 0
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", required=True)
+    ap.add_argument("--out", help="JSON report to write")
     ap.add_argument("--weights", default=None, help="default: the shipped weights")
     ap.add_argument("--iters", type=int, default=200)
     ap.add_argument("--warmup", type=int, default=20)
     ap.add_argument("--threads", type=int, default=None, help="default: ggcnn.yaml inference.threads")
+    ap.add_argument("--backends", default=None, help="comma-separated subset (default: all)")
     ap.add_argument("--no-accuracy", action="store_true", help="skip the held-out accuracy")
+    ap.add_argument("--worker", default=None, help=argparse.SUPPRESS)
+    ap.add_argument("--raw-out", default=None, help=argparse.SUPPRESS)
     args = ap.parse_args()
     cfg = load_config("ggcnn")
-    if args.threads:
-        cfg["inference"]["threads"] = args.threads
-    threads = int(cfg["inference"]["threads"])
-    size = int(cfg["model"]["input_size"])
-    weights = Path(args.weights) if args.weights else default_weights_path(cfg)
-    from perception.ggcnn.train import ensure_split
+    from perception.ggcnn.backends import BACKENDS
+    from perception.ggcnn.inference import default_weights_path
 
-    split = ensure_split(cfg, "test", quiet=True)
-    depth = split.depth_m(0)
-    ref_net = GraspNet.load(weights, backend="torch", cfg=cfg)
-    probe = normalise(depth, float(cfg["preprocess"]["clip"]), ref_net.input_scale)[None, None]
-    ref = ref_net.backend(probe)
-    results = {}
-    for name in BACKENDS:
-        try:
-            b = make_backend(name, ref_net.net, threads, size, int(cfg["inference"]["onnx_opset"]))
-        except Exception as exc:  # noqa: BLE001 - report an unavailable backend, keep going
-            results[name] = {"error": f"{type(exc).__name__}: {exc}"}
-            continue
-        for _ in range(args.warmup):
-            b(probe)
-        ts = []
-        for _ in range(args.iters):
-            t = time.perf_counter()
-            b(probe)
-            ts.append(time.perf_counter() - t)
-        gn = GraspNet(ref_net.net, b, cfg, ref_net.meta, weights)
-        tp = []
-        for _ in range(max(20, args.iters // 4)):
-            t = time.perf_counter()
-            gn.predict(depth)
-            tp.append(time.perf_counter() - t)
-        diff = max_difference(ref, b(probe))
-        results[name] = {"forward": _stats(ts), "predict": _stats(tp), "max_abs_diff_vs_torch": diff,
-                         "matches_torch": diff <= float(cfg["inference"]["match_tolerance"])}
-    base = results["torch"]["forward"]["median_ms"]
-    for r in results.values():
-        if "forward" in r:
-            r["speedup_vs_torch"] = round(base / r["forward"]["median_ms"], 2)
+    args.weights = str(Path(args.weights) if args.weights else default_weights_path(cfg))
+    if args.worker:
+        return worker(args)
+    if not args.out:
+        ap.error("--out is required")
+    names = args.backends.split(",") if args.backends else list(BACKENDS)
+    unknown = [n for n in names if n not in BACKENDS]
+    if unknown:
+        ap.error(f"unknown backend(s) {unknown} (known: {', '.join(BACKENDS)})")
+    if "torch" not in names:
+        names.insert(0, "torch")  # the reference for the output difference
+    threads = int(args.threads or cfg["inference"]["threads"])
+    bench_frames(cfg)  # render/cache the split before any timing
+    results, raws = {}, {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for name in names:
+            raw = Path(tmp) / f"{name}.npy"
+            cmd = [sys.executable, str(Path(__file__).resolve()), "--worker", name, "--raw-out", str(raw),
+                   "--weights", args.weights, "--iters", str(args.iters), "--warmup", str(args.warmup),
+                   "--threads", str(threads)]
+            p = subprocess.run(cmd, capture_output=True, text=True)
+            lines = [ln for ln in p.stdout.splitlines() if ln.startswith("{")]
+            if p.returncode != 0 or not lines:
+                err = (p.stderr.strip().splitlines() or ["no output"])[-1]
+                results[name] = {"error": err}
+                print(f"{name}: failed: {err}", file=sys.stderr)
+                continue
+            results[name] = json.loads(lines[-1])
+            raws[name] = np.load(raw)
+            r = results[name]
+            print(f"{name:15s} forward {r['forward']['median_ms']:8.2f} ms (p99 {r['forward']['p99_ms']:.2f})  "
+                  f"predict {r['predict']['median_ms']:8.2f} ms  with holes {r['predict_holes']['median_ms']:8.2f} ms  "
+                  f"load {r['loadavg_before_after']}", file=sys.stderr)
+    tol = float(cfg["inference"]["match_tolerance"])
+    base = results.get("torch", {}).get("forward", {}).get("median_ms")
+    for name, r in results.items():
+        if name in raws and "torch" in raws:
+            r["max_abs_diff_vs_torch"] = float(np.max(np.abs(raws[name] - raws["torch"])))
+            r["matches_torch"] = r["max_abs_diff_vs_torch"] <= tol
+            if base:
+                r["speedup_vs_torch"] = round(base / r["forward"]["median_ms"], 2)
     ok = {k: v for k, v in results.items() if v.get("matches_torch")}
-    fastest = min(ok, key=lambda k: ok[k]["forward"]["median_ms"])
-    auto = GraspNet.load(weights, backend="auto", cfg=cfg).backend_name
+    fastest = min(ok, key=lambda k: ok[k]["forward"]["median_ms"]) if ok else None
+    fastest_predict = min(ok, key=lambda k: ok[k]["predict"]["median_ms"]) if ok else None
     report = {
-        "weights": str(weights), "threads": threads, "input": f"{size}x{size}", "iters": args.iters,
-        "backends": results, "fastest_matching": fastest, "auto_backend": auto,
-        "goal_ms": 10.0, "goal_met": results[fastest]["forward"]["median_ms"] <= 10.0,
-        "machine": {"cpu_count": os.cpu_count(), "load_avg": os.getloadavg(), "torch": torch.__version__,
-                    "python": platform.python_version()},
+        "command": "python " + " ".join(sys.argv),
+        "weights": args.weights, "threads": threads, "input": "300x300", "iters": args.iters,
+        "isolation": "one fresh process per backend, run one after another",
+        "backends": results, "fastest_matching_forward": fastest, "fastest_matching_predict": fastest_predict,
+        "goal_ms": 10.0,
+        "goal_met_forward": bool(fastest and results[fastest]["forward"]["median_ms"] <= 10.0),
+        "goal_met_predict": bool(fastest_predict and results[fastest_predict]["predict"]["median_ms"] <= 10.0),
+        "machine": {"cpu_count": os.cpu_count(), "loadavg_end": [round(v, 2) for v in os.getloadavg()],
+                    "cpu": platform.processor() or platform.machine(), "python": platform.python_version(),
+                    "date_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())},
     }
     if not args.no_accuracy:
-        from perception.ggcnn.evaluate import evaluate
+        import torch
 
-        report["heldout"] = evaluate(ref_net.net, split, cfg, input_scale=ref_net.input_scale)
+        from perception.ggcnn.evaluate import evaluate
+        from perception.ggcnn.train import ensure_split
+        from perception.ggcnn.weights import load_network
+
+        torch.set_num_threads(threads)
+        net, meta = load_network(args.weights)
+        report["heldout"] = evaluate(net, ensure_split(cfg, "test", quiet=True), cfg,
+                                     input_scale=float(meta.get("input_scale", 1.0)))
+        print(f"held-out accuracy {report['heldout']['accuracy']:.1f}% ({report['heldout']['n']} images)",
+              file=sys.stderr)
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(json.dumps(report, indent=2) + "\n")
-    print(json.dumps({k: (v["forward"]["median_ms"] if "forward" in v else v) for k, v in results.items()}))
-    if "heldout" in report:
-        print(f"held-out accuracy {report['heldout']['accuracy']:.1f}% ({report['heldout']['n']} images)")
     return 0
 
 

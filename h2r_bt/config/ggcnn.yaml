@@ -26,11 +26,12 @@ detect:
   jaw_ratio: 0.5                  # jaw size = ratio x opening width when a grasp becomes a rectangle
 
 inference:
-  backend: auto                   # auto | torch | torch_cl | onnxruntime | opencv
+  backend: auto                   # auto | torch | torch_cl | torch_sp | onnxruntime[_sp] | opencv[_sp]
   auto_order: [opencv, torch_cl, onnxruntime]   # fastest first (bench/bench_ggcnn.py); torch last
   threads: 2                      # intra-op threads for every backend
   match_tolerance: 1.0e-4         # an exported backend is used only if it matches torch this closely
   onnx_opset: 17
+  onnx_allow_spinning: false      # ONNX Runtime worker threads sleep between runs (spinning steals the cores)
 
 evaluation:
   iou_threshold: 0.25             # Cornell metric: IoU > 0.25 ...

@@ -95,7 +95,8 @@ class GraspNet:
                 chosen = reference
                 break
             try:
-                b = make_backend(name, net, threads, size, int(inf["onnx_opset"]))
+                b = make_backend(name, net, threads, size, int(inf["onnx_opset"]),
+                                 allow_spinning=bool(inf.get("onnx_allow_spinning", False)))
             except Exception:  # noqa: BLE001 - an unavailable exporter/runtime falls through
                 if backend != "auto":
                     raise

@@ -1,8 +1,8 @@
 description: >
   Closed-loop variant of handover.yaml (the paper's first item of future work): after the first
   5-frame window the grasp keeps being re-selected from fresh frames during the approach and the
-  servo steers to it; it is frozen only in the last few centimetres, where the camera nears its
-  blind zone. Everything else is the open-loop tree.
+  servo steers to it; it is frozen for the straight-in move from the pre-grasp, where the camera
+  nears its blind zone and sees the object only in part. Everything else is the open-loop tree.
 params:
   detection_timeout_s: 30.0   # s without a graspable object -> detection fail (the paper)
   window: 5                   # frames per grasp window (the paper)
@@ -22,7 +22,10 @@ params:
                               #    (more than human_margin_m, so a chosen grasp is not aborted
                               #    at once when the view changes a little)
   track_window: 3             # frames in the tracker's sliding window
-  freeze_m: 0.06              # m, stop re-selecting when the TCP is this close to the grasp
+  freeze_m: 0.11              # m, stop following when the TCP is this close to the grasp: on
+                              #    reaching the pre-grasp (ServoToGrasp's 0.10 m stand-off); nearer,
+                              #    the camera sees only part of the object and its centroid
+                              #    drifts with the view by 2-4 cm (more than the deadband)
   max_jump_m: 0.05            # m, ignore a re-selected grasp this far from the current one
   consistency_m: 0.02         # m, ... or one that did not move like the object's centroid
   max_aborts: 3               # aborted attempts before giving up (grasp fail)

@@ -172,7 +172,8 @@ def main() -> int:
         torch.set_num_threads(threads)
         net, meta = load_network(args.weights)
         report["heldout"] = evaluate(net, ensure_split(cfg, "test", quiet=True), cfg,
-                                     input_scale=float(meta.get("input_scale", 1.0)))
+                                     input_scale=float(meta.get("input_scale", 1.0)),
+                                     downsample=int(meta.get("downsample", 1)))
         print(f"held-out accuracy {report['heldout']['accuracy']:.1f}% ({report['heldout']['n']} images)",
               file=sys.stderr)
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)

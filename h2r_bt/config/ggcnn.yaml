@@ -6,6 +6,11 @@ model:
   input_size: 300                 # px, square network input
   weights: perception/ggcnn/weights/ggcnn_synth.pt   # shipped weights, loaded by default
   width_scale: 150.0              # px: the width head predicts width_px / width_scale
+  # The network runs on the 300x300 frame area-averaged by this factor (150x150, padded to 156)
+  # and its maps are upsampled back. GG-CNN's receptive field is ~75 px: at full resolution it
+  # cannot see both sides of our grasps (median opening 73 px, a third > 90 px). Stored in the
+  # weights file, which wins (1 for GG-CNN's own weights). Also 4x less compute.
+  downsample: 2
 
 preprocess:
   # input = clip((depth - mean(depth)) * scale, -clip, +clip). GG-CNN used scale 1 (metres); our
@@ -79,7 +84,7 @@ train:
   epochs: 4
   batch_size: 8
   learning_rate: 0.002
-  crop: 144                       # px, random training crops (multiple of 12) around the object
+  crop: 96                        # px (network resolution), random training crops (multiple of 12) around the object
   positive_weight: 1.0            # angle/width MSE weight on grasp pixels (1 = the paper's plain MSE)
   context_crops: 0.4               # fraction of crops placed anywhere (clutter/edge negatives), else on the object
   rotate: true                    # random rotation augmentation

@@ -54,12 +54,17 @@ def evaluate_labels(split, cfg: dict, indices=None) -> dict:
 
 
 def evaluate(net: torch.nn.Module, split, cfg: dict, indices=None, batch: int = 8,
-             input_scale: float | None = None) -> dict:
+             input_scale: float | None = None, downsample: int | None = None) -> dict:
     """Cornell accuracy (%) of ``net`` on ``split``: {"accuracy", "n", "per_family": {...}}.
 
-    ``input_scale``: the depth scale the network was trained with (default: preprocess.scale).
+    The frames go through the same preprocessing as :meth:`GraspNet.raw` (``to_network`` /
+    ``from_network``). ``input_scale`` and ``downsample``: the depth scale and resolution factor
+    the network was trained with (default: preprocess.scale and model.downsample).
     """
+    from perception.ggcnn.inference import from_network, to_network
+
     scale = float(cfg["preprocess"]["scale"] if input_scale is None else input_scale)
+    ds = int(cfg["model"]["downsample"] if downsample is None else downsample)
     clip = float(cfg["preprocess"]["clip"])
     idx = list(range(len(split))) if indices is None else list(indices)
     hits: dict[str, list[bool]] = {}
@@ -68,11 +73,10 @@ def evaluate(net: torch.nn.Module, split, cfg: dict, indices=None, batch: int = 
     with torch.inference_mode():
         for s in range(0, len(idx), batch):
             chunk = idx[s: s + batch]
-            x = np.stack([split.depth[i].astype(np.float32) for i in chunk])
-            x = np.clip((x - x.mean(axis=(1, 2), keepdims=True)) * scale, -clip, clip)[:, None]
+            x = np.stack([to_network(split.depth[i].astype(np.float32), ds, scale, clip) for i in chunk])[:, None]
             outs = [o.numpy() for o in net(torch.from_numpy(np.ascontiguousarray(x)))]
             for k, i in enumerate(chunk):
-                ok = score_maps([o[k, 0] for o in outs], split.grasps(i), cfg)
-                hits.setdefault(split.family_name(i), []).append(ok)
+                raw = from_network([o[k, 0] for o in outs], split.depth[i].shape[0], ds)
+                hits.setdefault(split.family_name(i), []).append(score_maps(raw, split.grasps(i), cfg))
     net.train(was_training)
     return summarise(hits)

@@ -53,8 +53,56 @@ def normalise(depth: np.ndarray, clip: float = 1.0, scale: float = 1.0) -> np.nd
     return np.clip((depth - depth.mean()) * scale, -clip, clip).astype(np.float32)
 
 
+MULTIPLE = 12  # GG-CNN's strides (3 x 2 x 2): its output matches its input for multiples of 12
+
+
+def network_size(size: int, downsample: int) -> int:
+    """Side of the network's input for a ``size`` frame at ``downsample``: padded to a multiple of 12."""
+    if downsample < 1 or size % downsample:
+        raise ValueError(f"downsample {downsample} must be >= 1 and divide the input size {size}")
+    return -(-(size // downsample) // MULTIPLE) * MULTIPLE
+
+
+def to_network(depth: np.ndarray, downsample: int, scale: float, clip: float) -> np.ndarray:
+    """A hole-free depth frame (metres, SxS) to the network's input (NxN float32, N = network_size).
+
+    Area-averaged by ``downsample`` (1: unchanged), normalised (GG-CNN: clip((d - mean) * scale)),
+    then padded by edge replication up to a multiple of 12 (split evenly, extra pixel after).
+    """
+    size = depth.shape[0]
+    small = size // downsample
+    d = depth if downsample == 1 else cv2.resize(depth, (small, small), interpolation=cv2.INTER_AREA)
+    x = normalise(d, clip, scale)
+    pad = network_size(size, downsample) - small
+    if pad:
+        a = pad // 2
+        x = cv2.copyMakeBorder(x, a, pad - a, a, pad - a, cv2.BORDER_REPLICATE)
+    return x
+
+
+def from_network(outs, size: int, downsample: int) -> list[np.ndarray]:
+    """The network's four NxN maps back to the SxS frame: crop the padding, upsample bilinearly.
+
+    The width map is in network pixels / width_scale; it is multiplied by ``downsample`` so that
+    it is in frame pixels / width_scale like every other map.
+    """
+    small = size // downsample
+    a = (outs[0].shape[0] - small) // 2
+    maps = [np.asarray(o)[a:a + small, a:a + small] for o in outs]
+    if downsample == 1:
+        return [np.ascontiguousarray(m, np.float32) for m in maps]
+    up = [cv2.resize(np.ascontiguousarray(m, np.float32), (size, size), interpolation=cv2.INTER_LINEAR) for m in maps]
+    up[3] *= downsample
+    return up
+
+
 class GraspNet:
-    """A loaded GG-CNN with one inference backend. Use :meth:`load`."""
+    """A loaded GG-CNN with one inference backend. Use :meth:`load`.
+
+    ``downsample`` (stored in the weights, 1 for GG-CNN's own): the network runs on the frame
+    area-averaged by this factor (our weights: 2, i.e. 150x150 padded to 156), its maps are
+    upsampled back; see ``model.downsample`` in ggcnn.yaml for why.
+    """
 
     def __init__(self, net, backend, cfg: dict, meta: dict, weights: Path):
         self.net = net
@@ -64,6 +112,7 @@ class GraspNet:
         self.weights = weights
         self.size = int(cfg["model"]["input_size"])
         self.input_scale = float(meta.get("input_scale", 1.0))
+        self.downsample = int(meta.get("downsample", 1))
 
     @classmethod
     def load(cls, weights: str | Path | None = None, backend: str = "auto", cfg: dict | None = None) -> "GraspNet":
@@ -81,7 +130,7 @@ class GraspNet:
                 f"`h2r train-ggcnn --out {cfg['model']['weights']}` or pass weights=/--weights")
         net, meta = load_network(path)
         inf = cfg["inference"]
-        size = int(cfg["model"]["input_size"])
+        size = network_size(int(cfg["model"]["input_size"]), int(meta.get("downsample", 1)))
         threads = int(inf["threads"])
         names = tuple(inf["auto_order"]) + ("torch",) if backend == "auto" else (backend,)
         if backend != "auto" and backend not in BACKENDS:
@@ -119,8 +168,8 @@ class GraspNet:
         if d.shape != (self.size, self.size):
             raise ValueError(f"GG-CNN input must be {self.size}x{self.size}, got {d.shape}")
         d = fill_holes(d, int(self.cfg["preprocess"]["inpaint_radius"]))
-        x = normalise(d, float(self.cfg["preprocess"]["clip"]), self.input_scale)[None, None]
-        return self.backend(np.ascontiguousarray(x))
+        x = to_network(d, self.downsample, self.input_scale, float(self.cfg["preprocess"]["clip"]))
+        return from_network(self.backend(x[None, None]), self.size, self.downsample)
 
     def predict(self, depth_300: np.ndarray) -> GraspMaps:
         """Post-processed :class:`GraspMaps` for a 300x300 float32 depth image in metres."""

@@ -3,6 +3,8 @@
 Data splits are generated on first use and cached under ``build/ggcnn_data/`` keyed by a hash of
 the data config, seed, count and families. Training: Adam, cosine learning-rate decay, the sum of
 the four MSE losses, random crops with rotation/zoom/flip/noise; fully determined by ``seed``.
+The network trains at ``model.downsample`` (images area-averaged, rectangles scaled) and is
+evaluated through the same ``to_network``/``from_network`` path as ``GraspNet``.
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ import sys
 import time
 from pathlib import Path
 
+import cv2
 import numpy as np
 import torch
 from tqdm import tqdm
@@ -58,6 +61,19 @@ def ensure_split(cfg: dict, name: str, data_dir: Path = DATA_DIR, workers: int |
     return synth.load_split(path)
 
 
+def downsample_split(split: synth.Split, factor: int) -> synth.Split:
+    """The split at 1/``factor`` resolution (area-averaged depth, rectangles scaled), for training."""
+    if factor == 1:
+        return split
+    small = split.depth.shape[1] // factor
+    depth = np.stack([cv2.resize(d.astype(np.float32), (small, small), interpolation=cv2.INTER_AREA)
+                      for d in split.depth]).astype(np.float16)
+    rects = split.rects.copy()
+    rects[:, :2] = (rects[:, :2] + 0.5) / factor - 0.5  # pixel centres: full-res i -> (i + 0.5) / f - 0.5
+    rects[:, 3] /= factor
+    return synth.Split(depth, split.mean, split.family, rects, split.offsets, split.families)
+
+
 def make_batch(split, idx, rng, tcfg: dict, cfg: dict):
     xs, ys = [], []
     for i in idx:
@@ -83,7 +99,9 @@ def train(cfg: dict, out: Path, epochs: int | None = None, seed: int | None = No
     torch.manual_seed(seed)
     rng = np.random.default_rng(seed)
     t0 = time.time()
+    ds = int(cfg["model"]["downsample"])
     tr = train_split if train_split is not None else ensure_split(cfg, "train", quiet=quiet)
+    tr = downsample_split(tr, ds)
     val = ensure_split(cfg, "val", quiet=quiet) if train_split is None else None
     t_data = time.time() - t0
     arch = cfg["model"]["arch"]
@@ -96,6 +114,9 @@ def train(cfg: dict, out: Path, epochs: int | None = None, seed: int | None = No
         if float(init_meta.get("input_scale", 1.0)) != float(cfg["preprocess"]["scale"]):
             raise ValueError(f"--init {init}: trained with input scale {init_meta.get('input_scale', 1.0)}, "
                              f"config preprocess.scale is {cfg['preprocess']['scale']}")
+        if int(init_meta.get("downsample", 1)) != ds:
+            raise ValueError(f"--init {init}: trained at downsample {init_meta.get('downsample', 1)}, "
+                             f"config model.downsample is {ds}")
     net = net.to(memory_format=torch.channels_last)  # ~4x faster convolutions on CPU
     opt = torch.optim.Adam(net.parameters(), lr=float(tcfg["learning_rate"]))
     bs = int(tcfg["batch_size"])
@@ -138,6 +159,7 @@ def train(cfg: dict, out: Path, epochs: int | None = None, seed: int | None = No
         "arch": arch,
         "parameters": count_parameters(net),
         "input_scale": float(cfg["preprocess"]["scale"]),
+        "downsample": ds,
         "command": command,
         "seed": seed,
         "epochs": epochs,

@@ -153,3 +153,42 @@ def test_angle_and_width_losses_count_on_grasp_pixels():
             assert rise[w] > 0 and float(a["width"]) > 0 and float(a["sin"]) > 0
         # the positives' share of the angle loss grows with the weight (q covers ~10 % here)
         assert rise[5.0] > 2.5 * rise[1.0]
+
+
+@pytest.mark.parametrize("factor", [1, 2, 3])
+def test_labels_survive_the_downsampled_network_path(generator, cfg, factor):
+    """Rectangles scaled as training does, painted at network resolution (with the padding),
+    mapped back by ``from_network``: the frame's ground truth must still match."""
+    from perception.ggcnn.inference import from_network, network_size
+    from perception.ggcnn.synth import Split
+    from perception.ggcnn.train import downsample_split
+
+    samples = [generator.sample(77, k, f) for k, f in enumerate(("box", "capsule", "bottle", "hammer"))]
+    rects = [np.array([[g.row, g.col, g.angle, g.width_px] for g in s.grasps], np.float32) for s in samples]
+    split = Split(np.stack([s.depth for s in samples]).astype(np.float16), np.zeros(4, np.float32),
+                  np.arange(4), np.concatenate(rects), np.cumsum([0] + [len(r) for r in rects]),
+                  ["box", "capsule", "bottle", "hammer"])
+    small = downsample_split(split, factor)
+    assert small.depth.shape[1:] == (300 // factor, 300 // factor)
+    n = network_size(300, factor)
+    assert n % 12 == 0 and 0 <= n - 300 // factor < 12
+    a = (n - 300 // factor) // 2
+    for i, s in enumerate(samples):
+        r = small.rects[small.offsets[i]:small.offsets[i + 1]].copy()
+        r[:, :2] += a
+        raw = from_network(label_maps((n, n), r), 300, factor)
+        assert [m.shape for m in raw] == [(300, 300)] * 4
+        assert score_maps(raw, s.grasps, cfg), (factor, s.family)
+
+
+def test_to_network_pads_to_a_multiple_of_12_and_rejects_bad_factors():
+    from perception.ggcnn.inference import network_size, to_network
+
+    d = np.linspace(0.3, 0.5, 300 * 300, dtype=np.float32).reshape(300, 300)
+    x = to_network(d, 2, 5.0, 1.0)
+    assert x.shape == (156, 156) and x.dtype == np.float32
+    assert np.array_equal(x[3:153, 2], x[3:153, 0])  # replicated border
+    assert abs(float(x[3:153, 3:153].mean())) < 1e-5  # normalised over the real pixels only
+    assert to_network(d, 1, 5.0, 1.0).shape == (300, 300)
+    with pytest.raises(ValueError, match="divide"):
+        network_size(300, 7)

@@ -22,7 +22,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--json", action="store_true", help='print {"grasps": [{row, col, angle, width_px, quality}]}')
     parser.add_argument("--top", type=int, default=1, metavar="K", help="number of grasps (default 1)")
     parser.add_argument("--weights", default=None, help="weights file (default: the shipped GG-CNN)")
-    parser.add_argument("--backend", default=None, help="auto | torch | onnxruntime | opencv")
+    parser.add_argument("--backend", default=None,
+                        help="auto (default: inference.backend) | torch | torch_cl | torch_sp | onnxruntime | "
+                             "onnxruntime_sp | opencv | opencv_sp")
     parser.add_argument("--fit", choices=("crop", "resize"), default="crop",
                         help="crop: centre 300x300 at the input's scale (default); resize: scale to 300")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override ggcnn.yaml")
@@ -36,8 +38,13 @@ def main(args) -> int:
     from perception.ggcnn.inference import GraspNet
     from perception.ggcnn.postprocess import detect_grasps
 
+    from perception.ggcnn.backends import BACKENDS
+
+    backend = args.backend or cfg["inference"]["backend"]
+    if backend not in ("auto", *BACKENDS):
+        raise H2RError(f"--backend {backend}: unknown (known: auto, {', '.join(BACKENDS)})")
     depth = read_depth(args.depth)
-    net = GraspNet.load(args.weights, backend=args.backend or cfg["inference"]["backend"], cfg=cfg)
+    net = GraspNet.load(args.weights, backend=backend, cfg=cfg)
     x, tf = fit(depth, int(cfg["model"]["input_size"]), args.fit)
     maps = net.predict(x)
     det = cfg["detect"]

@@ -84,3 +84,10 @@ def test_bad_inputs_give_one_line_errors(tmp_path, capsys, make, message):
     code, out, err = _run(capsys, path, "--json")
     assert code == 2 and out == ""
     assert message in err and len(err.strip().splitlines()) == 1 and "Traceback" not in err
+
+
+def test_unknown_backend_is_a_one_line_error(tmp_path, capsys):
+    np.save(tmp_path / "d.npy", np.full((300, 300), 0.4, np.float32))
+    code, out, err = _run(capsys, tmp_path / "d.npy", "--backend", "tensorrt")
+    assert code == 2 and out == "" and "--backend tensorrt: unknown" in err
+    assert len(err.strip().splitlines()) == 1

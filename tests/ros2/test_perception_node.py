@@ -23,7 +23,7 @@ from h2r_bt.ros2.perception_wire import pack_masks, snapshot_from_wire, snapshot
 from perception.build import build_pipeline
 
 from ros2_helpers import centre_predict as predict
-from ros2_helpers import wait_until
+from ros2_helpers import CONNECT_S, HANDSHAKE_S, wait_until
 
 H, W = 240, 320  # small, but large enough for the 5 px human margin to leave room
 
@@ -76,8 +76,8 @@ def test_remote_perception_round_trip(cfg, nodes):
         pipe.feed_from(perc_camera)
         PerceptionNode(perc, cfg, pipe)
         snap = wait_until(lambda: (s := remote.snapshot()).grasp is not None and s,
-                          timeout=10.0, action=send, poll=0.05)
-        wait_until(lambda: grasps and results)
+                          timeout=CONNECT_S, action=send, poll=0.05)
+        wait_until(lambda: grasps and results, timeout=HANDSHAKE_S)
 
     # the topics other tools read
     g = grasps[-1]
@@ -103,7 +103,10 @@ def test_remote_perception_round_trip(cfg, nodes):
         assert np.allclose(getattr(snap.grasp, field), getattr(expected.grasp, field))
     assert snap.grasp.width == pytest.approx(expected.grasp.width)
     assert set(snap.slots) == {"detection", "body", "hand", "grasp"}
-    assert 0 <= snap.age < 10.0
+    # its age is on the executive's clock: taken minus the frame's capture stamp (however long
+    # a loaded machine took to get here)
+    assert snap.age == pytest.approx(snap.taken - stamp, abs=1e-6)
+    assert 0 <= snap.age <= time.time() - stamp
     view = from_snapshot(snap)                     # what the tree's GatherPerception does
     assert view.detected and view.grasp is not None
     assert np.allclose(view.grasp.position, expected.grasp.position_base)

@@ -21,6 +21,7 @@ from h2r_bt.clock import WallClock
 from h2r_bt.config import load_config
 from perception.detection import make_detector
 from perception.grasp import GraspSelector
+from perception.prep import FramePrep
 from perception.segmentation import Desk, make_segmenters
 from perception.target import TargetSelector
 from perception.workers import PerceptionPipeline
@@ -70,16 +71,35 @@ def load_grasp_net(grasp_cfg: dict):
     return best
 
 
+def with_opencv_threads(predict: Callable, during: int, after: int) -> Callable:
+    """``predict`` with OpenCV's (process-wide) thread count at ``during`` while it runs and
+    ``after`` otherwise. Loading GG-CNN's OpenCV DNN backend sets ``grasp.threads`` for the whole
+    process, so every OpenCV call of the three layer-1 workers — already one thread each, in
+    parallel on two cores — also fanned out over a thread pool; now only GG-CNN (which runs
+    alone when ``overlap_layers`` is false) does."""
+
+    def run(depth):
+        cv2.setNumThreads(during)
+        try:
+            return predict(depth)
+        finally:
+            cv2.setNumThreads(after)
+
+    return run
+
+
 def build_modules(cfg: dict, robot_cfg: Optional[dict] = None,
                   predict: Optional[Callable] = None) -> dict:
     """The four worker functions: detection, body, hand (frame -> result), grasp (LayerInput)."""
     robot_cfg = robot_cfg or load_config("robot")
     threads = int(cfg["pipeline"]["opencv_threads"])
     desk = Desk(robot_cfg["workspace"]["desk"], float(cfg["segmentation"]["desk_margin"]))
-    detection = make_detector(cfg["detection"], threads, desk)
-    body, hand = make_segmenters(cfg["segmentation"], desk, threads)
+    prep = FramePrep(desk)  # sub-sampled images and desk mask: once per frame, for all three
+    detection = make_detector(cfg["detection"], threads, desk, prep)
+    body, hand = make_segmenters(cfg["segmentation"], desk, threads, prep)
     if predict is None:
-        predict = load_grasp_net(cfg["grasp"]).predict
+        predict = with_opencv_threads(load_grasp_net(cfg["grasp"]).predict,
+                                      int(cfg["grasp"]["threads"]), threads)
     target = TargetSelector(cfg["target"], cfg["detection"], cfg["grasp"]["plane_offset"])
     g = robot_cfg["gripper"]
     grasp = GraspSelector(cfg["grasp"], target, predict, float(g["max_width"]),
@@ -94,8 +114,8 @@ def build_pipeline(cfg: Optional[dict] = None, clock=None, mode: Optional[str] =
     """A ready pipeline; ``modules`` replaces individual worker functions (tests)."""
     cfg = cfg or load_perception_config(overrides)
     p = cfg["pipeline"]
-    cv2.setNumThreads(int(p["opencv_threads"]))
     built = build_modules(cfg, robot_cfg, predict) if modules is None or len(modules) < 4 else {}
+    cv2.setNumThreads(int(p["opencv_threads"]))  # after loading GG-CNN (its backend sets its own)
     built.update(modules or {})
     return PerceptionPipeline(built, clock or WallClock(), max_age_s=float(p["max_age_s"]),
                               history=int(p["history"]), mode=mode or p["mode"],

@@ -22,15 +22,17 @@ from h2r_bt.errors import H2RError
 from h2r_bt.ports import Frame
 from perception.imaging import depth_edges, upsample_mask_labels
 from perception.onnx_backend import OnnxModel
+from perception.prep import shared
 from perception.types import Candidate, Detections, frozen
 
 
 class DepthDetector:
     """Nearest depth regions in the workspace (see module docstring)."""
 
-    def __init__(self, cfg: dict, desk=None):
+    def __init__(self, cfg: dict, desk=None, prep=None):
         d = cfg["depth"]
         self.desk = desk
+        self.prep = shared(prep, desk)
         self.step = int(d["step"])
         self.jump_abs = float(d["jump_abs"])
         self.jump_rel = float(d["jump_rel"])
@@ -41,11 +43,10 @@ class DepthDetector:
 
     def __call__(self, frame: Frame) -> Detections:
         s = self.step
-        depth = np.ascontiguousarray(frame.depth[::s, ::s], dtype=np.float32)
+        depth = self.prep.depth(frame, s)
         fx = float(frame.K[0, 0]) / s
         valid = (depth > self.min_depth) & (depth < self.max_depth)
-        if self.desk is not None:  # the desk top is never the handover object
-            valid &= ~self.desk.mask(depth, frame.K, frame.T_base_camera, s)
+        valid &= ~self.prep.desk(frame, s)  # the desk top is never the handover object
         fg = valid & ~depth_edges(depth, self.jump_abs, self.jump_rel)
         n, labels, stats, _ = cv2.connectedComponentsWithStats(fg.view(np.uint8), connectivity=4)
         if n <= 1:
@@ -159,12 +160,13 @@ class OnnxDetector:
         return Detections(tuple(out), "onnx")
 
 
-def make_detector(cfg: dict, threads: int = 1, desk=None):
-    """The configured detector; ``desk`` (:class:`perception.segmentation.Desk`) is ignored by
-    the depth backend."""
+def make_detector(cfg: dict, threads: int = 1, desk=None, prep=None):
+    """The configured detector; ``desk`` (:class:`perception.segmentation.Desk`) and ``prep``
+    (:class:`perception.prep.FramePrep`, shared with the segmenters) are used by the depth
+    backend."""
     backend = cfg["backend"]
     if backend == "depth":
-        return DepthDetector(cfg, desk)
+        return DepthDetector(cfg, desk, prep)
     if backend == "onnx":
         return OnnxDetector(cfg, threads)
     raise H2RError(f"detection.backend must be depth or onnx, not {backend!r}")

@@ -68,14 +68,25 @@ def dilate(mask: np.ndarray, radius_px: int) -> np.ndarray:
     distance transform (linear time) instead of a huge structuring element."""
     if radius_px <= 0:
         return mask
+    # Only the mask's bounding box grown by the radius can change: work there (a hand or an
+    # object covers a small part of the image; the result is identical).
+    rows = np.flatnonzero(mask.any(axis=1))
+    if rows.size == 0:
+        return mask
+    cols = np.flatnonzero(mask.any(axis=0))
+    h, w = mask.shape
+    r0, r1 = max(rows[0] - radius_px, 0), min(rows[-1] + radius_px + 1, h)
+    c0, c1 = max(cols[0] - radius_px, 0), min(cols[-1] + radius_px + 1, w)
+    sub = np.ascontiguousarray(mask[r0:r1, c0:c1])
     if radius_px > 6:
-        if not mask.any():
-            return mask
-        dist = cv2.distanceTransform(np.ascontiguousarray(~mask).view(np.uint8), cv2.DIST_L2,
-                                     cv2.DIST_MASK_PRECISE)
-        return dist <= radius_px
-    k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius_px + 1, 2 * radius_px + 1))
-    return cv2.dilate(mask.view(np.uint8), k).astype(bool)
+        dist = cv2.distanceTransform((~sub).view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+        grown = dist <= radius_px
+    else:
+        k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius_px + 1, 2 * radius_px + 1))
+        grown = cv2.dilate(sub.view(np.uint8), k).astype(bool)
+    out = np.zeros((h, w), bool)
+    out[r0:r1, c0:c1] = grown
+    return out
 
 
 def metres_to_px(metres: float, depth: float, fx: float) -> int:

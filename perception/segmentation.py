@@ -25,6 +25,8 @@ by ``margin_m`` (in metres at the mask's depth), which errs on the side of "huma
 
 from __future__ import annotations
 
+from typing import Optional
+
 import cv2
 import numpy as np
 
@@ -32,13 +34,8 @@ from h2r_bt.errors import H2RError
 from h2r_bt.ports import Frame
 from perception.imaging import dilate, metres_to_px, upsample_mask
 from perception.onnx_backend import OnnxModel, image_blob
+from perception.prep import FramePrep, shared
 from perception.types import HumanMask, frozen
-
-
-def _sub(frame: Frame, step: int) -> tuple[np.ndarray, np.ndarray]:
-    rgb = np.ascontiguousarray(frame.rgb[::step, ::step])
-    depth = np.ascontiguousarray(frame.depth[::step, ::step], dtype=np.float32)
-    return rgb, depth
 
 
 class Desk:
@@ -128,9 +125,10 @@ class LogChromaModel:
 class SkinHandSegmenter:
     """Hands and fingers by skin chroma fused with depth (see module docstring)."""
 
-    def __init__(self, cfg: dict, step: int, desk: Desk):
+    def __init__(self, cfg: dict, step: int, desk: Desk, prep: Optional[FramePrep] = None):
         self.step = int(step)
         self.desk = desk
+        self.prep = shared(prep, desk)
         self.skin = LogChromaModel(cfg["skin"])
         hl = cfg["highlight"]
         self.highlight = ChromaModel(hl)
@@ -147,12 +145,12 @@ class SkinHandSegmenter:
 
     def __call__(self, frame: Frame) -> HumanMask:
         s = self.step
-        rgb, depth = _sub(frame, s)
+        rgb, depth = self.prep.rgb(frame, s), self.prep.depth(frame, s)
         ycc = cv2.cvtColor(rgb, cv2.COLOR_RGB2YCrCb)
         luma = ycc[..., 0]
         m2 = self.skin.distance2(rgb)
         usable = (depth > 0) & (depth < self.max_depth) & (luma >= self.min_luma)
-        usable &= ~self.desk.mask(depth, frame.K, frame.T_base_camera, s)
+        usable &= ~self.prep.desk(frame, s)
         weak = usable & (m2 <= self.weak2)
         # Specular highlights on skin wash the chroma out (the red channel clips): bright pixels
         # get their own chroma model, kept apart from white and yellow objects.
@@ -179,9 +177,10 @@ class SkinHandSegmenter:
 class LayerBodySegmenter:
     """The person: the depth layer behind the object plus same-coloured connected pixels."""
 
-    def __init__(self, cfg: dict, step: int, desk: Desk):
+    def __init__(self, cfg: dict, step: int, desk: Desk, prep: Optional[FramePrep] = None):
         self.step = int(step)
         self.desk = desk
+        self.prep = shared(prep, desk)
         self.seed_min = float(cfg["seed_min_depth"])
         self.seed_start_max = float(cfg["seed_start_max"])
         self.seed_behind = float(cfg["seed_behind_m"])
@@ -197,10 +196,10 @@ class LayerBodySegmenter:
 
     def __call__(self, frame: Frame) -> HumanMask:
         s = self.step
-        rgb, depth = _sub(frame, s)
+        rgb, depth = self.prep.rgb(frame, s), self.prep.depth(frame, s)
         fx = float(frame.K[0, 0]) / s
         valid = (depth > self.min_depth) & (depth < self.seed_max)
-        valid &= ~self.desk.mask(depth, frame.K, frame.T_base_camera, s)
+        valid &= ~self.prep.desk(frame, s)
         # The person's layer starts seed_behind_m behind the nearest things (the object and the
         # hand holding it), so it follows the camera as the arm approaches — but never farther
         # than seed_start_max: with nothing in front, the nearest thing is the person.
@@ -272,18 +271,19 @@ class OnnxSegmenter:
         return HumanMask(frozen(mask), "onnx")
 
 
-def make_segmenters(cfg: dict, desk: Desk, threads: int = 1):
-    """(body, hand) callables from the ``segmentation`` section."""
+def make_segmenters(cfg: dict, desk: Desk, threads: int = 1, prep: Optional[FramePrep] = None):
+    """(body, hand) callables from the ``segmentation`` section; ``prep``: the per-frame
+    preprocessing shared with the other layer-1 workers."""
     step = int(cfg["step"])
     body_cfg, hand_cfg = cfg["body"], cfg["hand"]
     if body_cfg["backend"] == "layer":
-        body = LayerBodySegmenter(body_cfg, step, desk)
+        body = LayerBodySegmenter(body_cfg, step, desk, prep)
     elif body_cfg["backend"] == "onnx":
         body = OnnxSegmenter(body_cfg["onnx"], "segmentation.body.onnx", threads)
     else:
         raise H2RError(f"segmentation.body.backend must be layer or onnx, not {body_cfg['backend']!r}")
     if hand_cfg["backend"] == "skin":
-        hand = SkinHandSegmenter(hand_cfg, step, desk)
+        hand = SkinHandSegmenter(hand_cfg, step, desk, prep)
     elif hand_cfg["backend"] == "onnx":
         hand = OnnxSegmenter(hand_cfg["onnx"], "segmentation.hand.onnx", threads)
     else:

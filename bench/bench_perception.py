@@ -12,9 +12,14 @@ timed), then fed to the concurrent pipeline on the wall clock:
   throughput (results per second). Goal: every worker >= 30 fps.
 - ``camera_rate_alternative``: as ``camera_rate`` with the other ``pipeline.overlap_layers``
   setting (overlapped layers, GG-CNN on one core, by default): the latency trade-off.
-- ``lockstep``: each module alone on one thread, compute time per frame (median, p99).
+- ``lockstep``: each module alone on one thread, compute time per frame (median, p99), wall
+  (``compute_ms``) and this thread's CPU time (``cpu_ms``: barely moved by the machine's load).
 - ``quality``: masks and target against the sim's truth over the built-in scenarios: IoU,
-  recall, and recall of human pixels within 5 cm of the object (goal >= 0.99), per method.
+  recall, and recall of human pixels within 5 cm of the object (goal 1.0 in the worst frame),
+  per method; the share of the object's pixels labelled human; grasps on or within 5 px of a
+  truth human pixel (goal 0).
+- ``quality_skin_coloured_objects``: the same for brown/skin-coloured objects (custard box,
+  peach) presented from the front and the sides.
 
 The machine's core count and load average are recorded: the numbers are only comparable on an
 idle machine with the same cores.
@@ -122,40 +127,70 @@ def run_concurrent(cfg, frames, seconds: float, period: float) -> dict:
 
 
 def run_lockstep(cfg, frames, repeats: int) -> dict:
+    """Each module on this thread: wall time per frame and CPU time of this thread (the CPU
+    figure hardly moves with the machine's load; the wall one does)."""
     pipe = build_pipeline(cfg, clock=ManualClock(), mode="lockstep")
     per = {n: [] for n in WORKERS}
-    total = []
+    cpu = {n: [] for n in WORKERS}
+    for name, worker in pipe.workers.items():
+        def timed(payload, fn=worker.fn, out=cpu[name]):
+            t = time.thread_time()
+            try:
+                return fn(payload)
+            finally:
+                out.append(time.thread_time() - t)
+        worker.fn = timed
+    total, total_cpu = [], []
     for r in range(repeats):
         for f in frames:
-            t = time.perf_counter()
+            t, c = time.perf_counter(), time.thread_time()
             snap = pipe.process(f)
             total.append(time.perf_counter() - t)
+            total_cpu.append(time.thread_time() - c)
             for n in WORKERS:
                 per[n].append(snap.slots[n].compute_s)
     return {"compute_ms": {n: stats_ms(v) for n, v in per.items()},
-            "all_modules_serial_ms": stats_ms(total)}
+            "cpu_ms": {n: stats_ms(v) for n, v in cpu.items()},
+            "all_modules_serial_ms": stats_ms(total),
+            "all_modules_serial_cpu_ms": stats_ms(total_cpu)}
 
 
 EVAL_SCENARIOS = ("static-pinch", "side-grasp", "palm", "two-hands", "side-left", "side-right",
                   "background-person", "wide-object", "tremor", "moving-slow")
 
 
+SKIN_COLOURED = (("side-left", ()), ("side-right", ()), ("static-pinch", ("object=custard",)),
+                 ("static-pinch", ("object=peach",)), ("side-left", ("object=peach",)),
+                 ("side-right", ("object=peach",)))
+
+
+def object_truth(frame) -> np.ndarray:
+    from h2r_bt.ports import TruthLabel
+
+    return frame.truth == int(TruthLabel.OBJECT)
+
+
 def run_quality(cfg, scenarios, frames_each: int, seed: int) -> dict:
     """Masks and target against the sim's truth, per method: IoU, recall, and recall of the
-    human pixels within 5 cm of the object (the safety figure, goal >= 0.99)."""
-    from perception.evaluate import human_scores, near_object, object_scores
+    human pixels within 5 cm of the object (the safety figure, goal >= 0.99); the share of the
+    object's pixels labelled human (a phantom hand on the object blocks every grasp); grasps on
+    or within 5 px of a truth human pixel (goal 0). ``scenarios``: names or (name, overrides)."""
+    from perception.evaluate import grasp_clearance_px, human_scores, near_object, object_scores
 
     pipe = build_pipeline(cfg, clock=ManualClock(), mode="lockstep")
     rows = {"body": [], "hand": [], "union": []}
     per_scenario = {}
     targets = []
-    for name in scenarios:
+    grasps = {"frames_with_grasp": 0, "within_5px_of_human": 0, "min_clearance_px": None}
+    for entry in scenarios:
+        name, extra = (entry, ()) if isinstance(entry, str) else entry
+        label = name if not extra else f"{name} {' '.join(extra)}"
         frames = []
         from sim.world import HandoverWorld
 
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            world = HandoverWorld(name, seed, overrides=["human.arrive.duration=0.1"])
+            world = HandoverWorld(name, seed, overrides=["human.arrive.duration=0.1", *extra])
         try:
             world.advance(0.3)
             for _ in range(frames_each):
@@ -164,6 +199,7 @@ def run_quality(cfg, scenarios, frames_each: int, seed: int) -> dict:
         finally:
             world.close()
         scen = {"body": [], "hand": [], "union": []}
+        scen_obj = []
         for f in frames:
             snap = pipe.process(f)
             near = near_object(f)
@@ -174,10 +210,20 @@ def run_quality(cfg, scenarios, frames_each: int, seed: int) -> dict:
                 scen[key].append(sc)
             t = object_scores(snap.target.mask if snap.target else None, f)
             t["found"] = snap.target is not None
+            obj = object_truth(f)
+            t["object_labelled_human"] = float((snap.human_mask & obj).sum() / max(obj.sum(), 1))
             targets.append(t)
-        per_scenario[name] = {k: {"iou": round(float(np.mean([r["iou"] for r in v])), 4),
-                                  "near_recall": round(float(np.min([r["near_recall"] for r in v])), 4)}
-                              for k, v in scen.items()}
+            scen_obj.append(t["object_labelled_human"])
+            if snap.grasp is not None:
+                c = grasp_clearance_px(snap.grasp.pixel, f)
+                grasps["frames_with_grasp"] += 1
+                grasps["within_5px_of_human"] += int(c <= 5.0)
+                m = grasps["min_clearance_px"]
+                grasps["min_clearance_px"] = round(c, 2) if m is None or c < m else m
+        per_scenario[label] = {k: {"iou": round(float(np.mean([r["iou"] for r in v])), 4),
+                                   "near_recall": round(float(np.min([r["near_recall"] for r in v])), 4)}
+                               for k, v in scen.items()}
+        per_scenario[label]["object_labelled_human_mean"] = round(float(np.mean(scen_obj)), 4)
 
     def agg(v):
         return {"iou_mean": round(float(np.mean([r["iou"] for r in v])), 4),
@@ -191,7 +237,12 @@ def run_quality(cfg, scenarios, frames_each: int, seed: int) -> dict:
             "target": {"found_ratio": round(float(np.mean([t["found"] for t in targets])), 4),
                        "precision_mean": round(float(np.mean([t["precision"] for t in targets if t["found"]])), 4),
                        "iou_mean": round(float(np.mean([t["iou"] for t in targets if t["found"]])), 4),
-                       "human_pixels_in_target": int(sum(t["human_overlap"] for t in targets))},
+                       "human_pixels_in_target": int(sum(t["human_overlap"] for t in targets)),
+                       "object_labelled_human_mean": round(float(np.mean(
+                           [t["object_labelled_human"] for t in targets])), 4),
+                       "object_labelled_human_max": round(float(np.max(
+                           [t["object_labelled_human"] for t in targets])), 4)},
+            "grasps": grasps,
             "per_scenario_min_near_recall": per_scenario}
 
 
@@ -237,6 +288,8 @@ def main(argv=None) -> int:
                         "grasp.threads": cfg["grasp"]["threads"]}
     if args.quality_frames > 0:
         result["quality"] = run_quality(cfg, EVAL_SCENARIOS, args.quality_frames, args.seed)
+        result["quality_skin_coloured_objects"] = run_quality(cfg, SKIN_COLOURED,
+                                                              args.quality_frames, args.seed)
     try:
         from perception.build import load_grasp_net
 
@@ -251,8 +304,12 @@ def main(argv=None) -> int:
         "end_to_end_median_33ms": e2e is not None and e2e <= 33.0,
     }
     if "quality" in result:
-        result["meets_goals"]["union_near_recall_min_0.99"] = (
-            result["quality"]["methods"]["union"]["near_recall_min"] >= 0.99)
+        for key in ("quality", "quality_skin_coloured_objects"):
+            q = result[key]
+            result["meets_goals"][f"{key}: union_near_recall_min_1.0"] = (
+                q["methods"]["union"]["near_recall_min"] >= 1.0)
+            result["meets_goals"][f"{key}: no_grasp_within_5px_of_human"] = (
+                q["grasps"]["within_5px_of_human"] == 0)
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(result, indent=1))
@@ -262,7 +319,15 @@ def main(argv=None) -> int:
                           result["camera_rate_alternative"]["end_to_end_ms"],
                       "lockstep_compute_ms": {k: v.get("median") for k, v in
                                               result["lockstep"]["compute_ms"].items()},
+                      "lockstep_cpu_ms": {k: v.get("median") for k, v in
+                                          result["lockstep"]["cpu_ms"].items()},
                       "quality": result.get("quality", {}).get("methods"),
+                      "grasps": result.get("quality", {}).get("grasps"),
+                      "object_labelled_human": {
+                          k: result[k]["target"]["object_labelled_human_mean"]
+                          for k in ("quality", "quality_skin_coloured_objects") if k in result},
+                      "skin_coloured_union": result.get("quality_skin_coloured_objects", {})
+                          .get("methods", {}).get("union"),
                       "meets_goals": result["meets_goals"], "load": result["load_average_before"]},
                      indent=1))
     return 0

@@ -22,10 +22,10 @@ params:
                               #    (more than human_margin_m, so a chosen grasp is not aborted
                               #    at once when the view changes a little)
   track_window: 3             # frames in the tracker's sliding window
-  freeze_m: 0.11              # m, stop following when the TCP is this close to the grasp: on
-                              #    reaching the pre-grasp (ServoToGrasp's 0.10 m stand-off); nearer,
-                              #    the camera sees only part of the object and its centroid
-                              #    drifts with the view by 2-4 cm (more than the deadband)
+  freeze_m: 0.06              # m, stop following when the TCP is this close to the grasp; it
+                              #    also stops at the pre-grasp (TrackGrasp freeze_at_pregrasp):
+                              #    nearer, the camera sees only part of the object and its
+                              #    centre drifts with the view by 2-4 cm (more than the deadband)
   max_jump_m: 0.05            # m, ignore a re-selected grasp this far from the current one
   consistency_m: 0.02         # m, ... or one that did not move like the object's centroid
   max_aborts: 3               # aborted attempts before giving up (grasp fail)

@@ -14,6 +14,22 @@ from h2r_bt.behaviours.monitors import gripper_volume, human_clearance
 from h2r_bt.behaviours.perception import fresh_view
 
 
+def object_points(view, stride: int = 2):
+    """The object's pixels with depth as (N, 3) base-frame points; None when there are none."""
+    mask = view.object_mask
+    frame = view.frame
+    if mask is None or frame is None:
+        return None
+    rows, cols = np.nonzero(mask[::stride, ::stride])
+    rows, cols = rows * stride, cols * stride
+    z = frame.depth[rows, cols].astype(float)
+    valid = z > 0
+    if not valid.any():
+        return None
+    cam = deproject(frame.K, rows[valid].astype(float), cols[valid].astype(float), z[valid])
+    return cam @ frame.T_base_camera[:3, :3].T + frame.T_base_camera[:3, 3]
+
+
 def object_extent(view, T_grasp: np.ndarray, volume: dict, stride: int = 2,
                   percentile: float = 1.0):
     """``(lo, hi)``: where the object is along the closing axis, in m from the TCP, between the
@@ -27,18 +43,9 @@ def object_extent(view, T_grasp: np.ndarray, volume: dict, stride: int = 2,
     fingers, which sit symmetrically about the TCP, can be too narrow for the object or off its
     middle, and a finger then lands on it (or pushes it out of the holding hand).
     """
-    mask = view.object_mask
-    frame = view.frame
-    if mask is None or frame is None:
+    base = object_points(view, stride)
+    if base is None:
         return None
-    rows, cols = np.nonzero(mask[::stride, ::stride])
-    rows, cols = rows * stride, cols * stride
-    z = frame.depth[rows, cols].astype(float)
-    valid = z > 0
-    if not valid.any():
-        return None
-    cam = deproject(frame.K, rows[valid].astype(float), cols[valid].astype(float), z[valid])
-    base = cam @ frame.T_base_camera[:3, :3].T + frame.T_base_camera[:3, 3]
     local = (base - T_grasp[:3, 3]) @ T_grasp[:3, :3]
     path = (np.abs(local[:, 0]) <= volume["finger_width"] / 2) \
         & (local[:, 2] <= 0.0) & (local[:, 2] >= -volume["finger_length"])
@@ -190,9 +197,12 @@ class TrackGrasp(H2RBehaviour):
     centroid's within ``consistency`` m in every axis (a re-selection that jumps to another spot
     of a still object is ignored), the target moves at most ``max_jump`` m, and the gripper volume stays
     ``min_clearance`` m from any person (as in SelectGrasp). Once the TCP is within
-    ``freeze_distance`` m of the grasp it is frozen for the rest of the approach
-    (``grasp_frozen``): the camera nears its blind zone. Always RUNNING: losing perception is
-    MonitorPerception's business.
+    ``freeze_distance`` m of the grasp, or (``freeze_at_pregrasp``) the servo has reached the
+    pre-grasp and moves straight in, the grasp is frozen for the rest of the approach
+    (``grasp_frozen``): the camera nears its blind zone and sees the object only in part, so
+    its centre drifts with the view. (A distance alone does not tell the straight-in move from
+    the transit: the hand swings past the grasp closer than the pre-grasp on its way there.)
+    Always RUNNING: losing perception is MonitorPerception's business.
     """
 
     PARAMS = {
@@ -206,7 +216,9 @@ class TrackGrasp(H2RBehaviour):
         "max_jump": (float, 0.05, "ignore a new grasp this far from the current one (m)"),
         "min_clearance": (float, 0.015, "ignore a new grasp whose gripper volume is nearer a "
                                         "person than this (m); negative: off"),
-        "freeze_distance": (float, 0.06, "freeze the grasp when the TCP is this close (m)"),
+        "freeze_distance": (float, 0.06, "freeze the grasp when the TCP is this close (m) ..."),
+        "freeze_at_pregrasp": (bool, True, "... or once the servo moves straight in from the "
+                                           "pre-grasp"),
         "max_age_s": (float, 0.2, "frames older than this do not count (s)"),
     }
 
@@ -228,7 +240,8 @@ class TrackGrasp(H2RBehaviour):
         approach = self.read(keys.APPROACH, {})
         if self.read(keys.GRASP_FROZEN, False):
             return self.say(f"frozen after {self.updates} updates")
-        if approach.get("distance", np.inf) < p["freeze_distance"]:
+        straight_in = p["freeze_at_pregrasp"] and approach.get("phase") == "grasp"
+        if approach.get("distance", np.inf) < p["freeze_distance"] or straight_in:
             self.write(keys.GRASP_FROZEN, True)
             self.timeline.add(self.now(), "grasp_frozen",
                               distance=round(float(approach["distance"]), 4), updates=self.updates)
@@ -238,11 +251,12 @@ class TrackGrasp(H2RBehaviour):
         if view is None or view.grasp is None or view.object_centroid is None \
                 or view.seq == self.last_seq or current is None:
             return self.say(f"tracking ({self.updates} updates, {self.ignored} ignored)")
+        centre = np.asarray(view.object_centroid, dtype=float)
         self.last_seq = view.seq
         if self.reference is None:
-            self.reference = (current.position.copy(), view.object_centroid.copy())
+            self.reference = (current.position.copy(), centre.copy())
         self.window = (self.window + [view.grasp])[-p["window"]:]
-        self.centroids = (self.centroids + [view.object_centroid])[-p["window"]:]
+        self.centroids = (self.centroids + [centre])[-p["window"]:]
         if len(self.window) < p["window"]:
             return self.say(f"tracking, window {len(self.window)}/{p['window']}")
         result = filter_window(self.window, p["max_position_dev"], p["max_quaternion_dev"],

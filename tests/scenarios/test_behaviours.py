@@ -442,6 +442,22 @@ def test_track_grasp_follows_a_moving_object_then_freezes():
     assert np.isclose(bb(keys.GRASP).position[1], 0.05)
 
 
+def test_track_grasp_freezes_when_the_servo_moves_straight_in():
+    rig = make_rig()
+    py_trees.blackboard.Blackboard.set("/" + keys.GRASP, make_grasp([0.45, 0.0, 0.3]))
+    py_trees.blackboard.Blackboard.set("/" + keys.APPROACH, {"distance": 0.3, "phase": "pregrasp"})
+    tree = tree_of(rig, TrackGrasp("track", ctx=rig.ctx, window=3))
+    tree.tick()
+    assert bb(keys.GRASP_FROZEN) is False
+    py_trees.blackboard.Blackboard.set("/" + keys.APPROACH, {"distance": 0.1, "phase": "grasp"})
+    for i in range(5):  # the object seems to move: not followed any more
+        rig.perception.view = _tracked_view(rig, i, 0.05, 0.05)
+        tree.tick()
+        rig.step()
+    assert bb(keys.GRASP_FROZEN) is True
+    assert np.isclose(bb(keys.GRASP).position[1], 0.0)
+
+
 def test_track_grasp_ignores_a_jump_to_another_spot_of_a_still_object():
     rig = make_rig()
     py_trees.blackboard.Blackboard.set("/" + keys.GRASP, make_grasp([0.45, 0.0, 0.3]))

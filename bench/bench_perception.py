@@ -132,6 +132,7 @@ def run_lockstep(cfg, frames, repeats: int) -> dict:
     pipe = build_pipeline(cfg, clock=ManualClock(), mode="lockstep")
     per = {n: [] for n in WORKERS}
     cpu = {n: [] for n in WORKERS}
+    selector = pipe.workers["grasp"].fn  # the GraspSelector, before it is wrapped below
     for name, worker in pipe.workers.items():
         def timed(payload, fn=worker.fn, out=cpu[name]):
             t = time.thread_time()
@@ -140,17 +141,36 @@ def run_lockstep(cfg, frames, repeats: int) -> dict:
             finally:
                 out.append(time.thread_time() - t)
         worker.fn = timed
-    total, total_cpu = [], []
+    # GG-CNN's own forward pass (+ its post-processing) inside the grasp layer, timed apart:
+    # the rest of the grasp layer is target selection, crop, imaginary plane, human filter, pick.
+    gg_now = [0.0, 0.0]  # wall, this thread's CPU
+    if hasattr(selector, "predict"):
+        def gg(depth, fn=selector.predict):
+            t, c = time.perf_counter(), time.thread_time()
+            try:
+                return fn(depth)
+            finally:
+                gg_now[0] += time.perf_counter() - t
+                gg_now[1] += time.thread_time() - c
+        selector.predict = gg
+    total, total_cpu, gg_wall, grasp_rest, grasp_rest_cpu = [], [], [], [], []
     for r in range(repeats):
         for f in frames:
+            gg_now[:] = [0.0, 0.0]
             t, c = time.perf_counter(), time.thread_time()
             snap = pipe.process(f)
             total.append(time.perf_counter() - t)
             total_cpu.append(time.thread_time() - c)
             for n in WORKERS:
                 per[n].append(snap.slots[n].compute_s)
+            gg_wall.append(gg_now[0])
+            grasp_rest.append(snap.slots["grasp"].compute_s - gg_now[0])
+            grasp_rest_cpu.append(cpu["grasp"][-1] - gg_now[1])
     return {"compute_ms": {n: stats_ms(v) for n, v in per.items()},
             "cpu_ms": {n: stats_ms(v) for n, v in cpu.items()},
+            "ggcnn_predict_ms": stats_ms(gg_wall),
+            "grasp_layer_without_ggcnn_ms": stats_ms(grasp_rest),
+            "grasp_layer_without_ggcnn_cpu_ms": stats_ms(grasp_rest_cpu),
             "all_modules_serial_ms": stats_ms(total),
             "all_modules_serial_cpu_ms": stats_ms(total_cpu)}
 
@@ -321,6 +341,11 @@ def main(argv=None) -> int:
                                               result["lockstep"]["compute_ms"].items()},
                       "lockstep_cpu_ms": {k: v.get("median") for k, v in
                                           result["lockstep"]["cpu_ms"].items()},
+                      "lockstep_ggcnn_predict_ms": result["lockstep"]["ggcnn_predict_ms"].get("median"),
+                      "lockstep_grasp_layer_without_ggcnn_ms":
+                          result["lockstep"]["grasp_layer_without_ggcnn_ms"].get("median"),
+                      "lockstep_grasp_layer_without_ggcnn_cpu_ms":
+                          result["lockstep"]["grasp_layer_without_ggcnn_cpu_ms"].get("median"),
                       "quality": result.get("quality", {}).get("methods"),
                       "grasps": result.get("quality", {}).get("grasps"),
                       "object_labelled_human": {

@@ -68,7 +68,9 @@ class DepthDetector:
         for k, i in enumerate(chosen, start=1):
             x, y, w, h = (int(v) for v in stats[i, :4])
             bbox = (x * s, y * s, min((x + w) * s, shape[1]), min((y + h) * s, shape[0]))
-            out.append(Candidate(bbox=bbox, mask=frozen(full == k), score=1.0, label="region",
+            mask = np.zeros(shape, bool)  # the region lies inside its box: compare only there
+            mask[bbox[1]:bbox[3], bbox[0]:bbox[2]] = full[bbox[1]:bbox[3], bbox[0]:bbox[2]] == k
+            out.append(Candidate(bbox=bbox, mask=frozen(mask), score=1.0, label="region",
                                  mean_depth=float(mean[i])))
         return Detections(tuple(out), "depth")
 

@@ -96,14 +96,16 @@ class ChromaModel:
         return (u * u - 2 * self.rho * u * v + v * v) / (1 - self.rho ** 2)
 
 
-_LOG = np.log(np.arange(256, dtype=np.float32) + 1.0)  # log(v + 1) of every 8-bit value
+# log(v + 1) of every 8-bit value, one column per channel (a cv2.LUT table for RGB images).
+_LOG = np.ascontiguousarray(np.repeat(
+    np.log(np.arange(256, dtype=np.float32) + 1.0)[:, None], 3, axis=1).reshape(1, 256, 3))
 
 
 def log_chroma(rgb: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(log R/G, log B/G) of an 8-bit RGB image (float32; +1 keeps black finite). A common
     brightness factor on R, G and B — shading, or the camera's gamma of it — cancels out."""
-    lg = _LOG[rgb[..., 1]]
-    return _LOG[rgb[..., 0]] - lg, _LOG[rgb[..., 2]] - lg
+    logs = cv2.LUT(np.ascontiguousarray(rgb).reshape(-1, 1, 3), _LOG).reshape(rgb.shape)
+    return logs[..., 0] - logs[..., 1], logs[..., 2] - logs[..., 1]
 
 
 class LogChromaModel:

@@ -390,6 +390,7 @@ def result_document(specs: Sequence[RunSpec], records: Sequence[dict], summary: 
         "jobs": jobs,
         "sets": list(sets),
         "machine": {"python": platform.python_version(), "cpus": os.cpu_count()},
+        "git": git_state(),
         "trees": list(dict.fromkeys(s.tree for s in specs)),
         "scenarios": list(dict.fromkeys(s.scenario for s in specs if not s.table1)),
         "table1_objects": list(dict.fromkeys(s.obj for s in specs if s.table1)),
@@ -397,6 +398,21 @@ def result_document(specs: Sequence[RunSpec], records: Sequence[dict], summary: 
         "runs": list(records),
         "wall_time_s": round(wall_time_s, 1),
     }
+
+
+def git_state() -> Optional[dict]:
+    """The commit the benchmark ran on and the files that differed from it (uncommitted work
+    changes results); None outside a git checkout."""
+    import subprocess
+
+    try:
+        run = lambda *a: subprocess.run(["git", *a], cwd=REPO_ROOT, capture_output=True,  # noqa: E731
+                                        text=True, timeout=10, check=True).stdout
+        commit = run("rev-parse", "HEAD").strip()
+        dirty = [line[3:] for line in run("status", "--porcelain", "--untracked-files=no").splitlines()]
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return {"commit": commit, "modified": dirty}
 
 
 def check_out_path(path: str) -> Path:

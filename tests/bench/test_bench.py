@@ -196,6 +196,7 @@ def test_tiny_real_run_writes_the_documented_json(capsys, tmp_path):
     assert doc["sets"] == ["tree.detection_timeout_s=1"]
     assert doc["trees"] == ["trees/handover.yaml"] and doc["scenarios"] == ["empty-hand"]
     assert set(doc) >= {"groups", "table1", "initiation", "totals", "runs", "wall_time_s", "machine"}
+    assert len(doc["git"]["commit"]) == 40 and isinstance(doc["git"]["modified"], list)
     (g,) = doc["groups"]
     assert g["runs"] == 1 and g["counts"]["detection_fail"] == 1
     assert g["rates"] == {"success": 0.0, "safety_stop": 0.0, "grasp_fail": 0.0,

@@ -84,3 +84,18 @@ def test_side_left_custard_grasp_fingers_clear_of_the_hand(pipe):
     """The old model's phantom hand on the box left no candidate whose fingers were clear."""
     snap = pipe.process(sim_frames.one("side-left"))
     assert snap.grasp is not None and snap.grasp.fingers_clear
+
+
+def test_calibration_statistics_are_robust_to_outliers():
+    """calibrate_skin: median / MAD sigma / inlier correlation; a sleeve's pixels (10 %) do not
+    drag the skin ellipse."""
+    from perception.calibrate_skin import robust_stats
+
+    rng = np.random.default_rng(0)
+    cov = [[0.12 ** 2, -0.3 * 0.12 * 0.02], [-0.3 * 0.12 * 0.02, 0.02 ** 2]]
+    skin = rng.multivariate_normal([0.16, -0.21], cov, 20000)
+    sleeve = rng.normal([-0.8, 0.3], 0.05, (2000, 2))
+    s = robust_stats(np.concatenate([skin, sleeve]))
+    assert abs(s["log_rg_mean"] - 0.16) < 0.02 and abs(s["log_bg_mean"] + 0.21) < 0.005
+    assert 0.10 < s["log_rg_sigma"] < 0.15 and 0.017 < s["log_bg_sigma"] < 0.025
+    assert -0.45 < s["corr"] < -0.15 and s["pixels"] == 22000

@@ -6,7 +6,7 @@ Every backend (``perception.ggcnn.backends.BACKENDS``) is loaded and timed in a 
 process (``--worker NAME``), one after the other, so no backend's thread pool (ONNX Runtime's
 spinning workers, torch's OpenMP team, OpenCV's pool) can slow another: in one process they did
 (torch 364 ms in the old bench, 37 ms alone). Per backend: forward-only ms (the backend call on a
-prepared float32 [1,1,300,300] input) and full ``GraspNet.predict`` ms on a clean frame and on
+prepared float32 [1,1,N,N] input: N = 300 / downsample padded to a multiple of 12, 156 for our weights) and full ``GraspNet.predict`` ms on a clean frame and on
 one with D435-like holes (inpainting), each as median / p99 / mean; the largest raw-output
 difference to plain torch; the speed-up over plain torch. The load average is recorded before
 and after each worker: on a shared machine, quote medians with the load. Accuracy: the Cornell
@@ -69,16 +69,17 @@ def worker(args) -> int:
     cfg = load_config("ggcnn")
     if args.threads:
         cfg["inference"]["threads"] = args.threads
-    from perception.ggcnn.inference import GraspNet, normalise
+    from perception.ggcnn.inference import GraspNet, to_network
 
     load0 = os.getloadavg()[0]
     t = time.perf_counter()
     net = GraspNet.load(args.weights, backend=args.worker, cfg=cfg)
     load_s = time.perf_counter() - t
     clean, holes = bench_frames(cfg)
-    x = np.ascontiguousarray(normalise(clean, float(cfg["preprocess"]["clip"]), net.input_scale)[None, None])
+    x = np.ascontiguousarray(to_network(clean, net.downsample, net.input_scale, float(cfg["preprocess"]["clip"]))[None, None])
     out = {
         "backend": net.backend_name,
+        "network_input": list(x.shape),
         "load_s": round(load_s, 2),
         "forward": _timed(lambda: net.backend(x), args.iters, args.warmup),
         "predict": _timed(lambda: net.predict(clean), args.iters, args.warmup),

@@ -32,7 +32,7 @@ detect:
 
 inference:
   backend: auto                   # auto | torch | torch_cl | torch_sp | onnxruntime[_sp] | opencv[_sp]
-  auto_order: [opencv, torch_cl, onnxruntime]   # fastest first (bench/bench_ggcnn.py); torch last
+  auto_order: [onnxruntime_sp, opencv_sp, opencv, onnxruntime, torch_sp, torch_cl]   # fastest first (bench/bench_ggcnn.py); torch last
   threads: 2                      # intra-op threads for every backend
   match_tolerance: 1.0e-4         # an exported backend is used only if it matches torch this closely
   onnx_opset: 17

@@ -152,6 +152,10 @@ def train(cfg: dict, out: Path, epochs: int | None = None, seed: int | None = No
             history.append(entry)
             if log:
                 log(json.dumps(entry))
+            if train_split is None:  # a checkpoint per epoch: a stopped run still leaves its weights
+                ckpt = Path(out).with_name(f"{Path(out).stem}.epoch{epoch + 1}.pt")
+                save(net, ckpt, arch, {"input_scale": float(cfg["preprocess"]["scale"]), "downsample": ds,
+                                       "seed": seed, "epoch": epoch + 1, "steps": step, "history": list(history)})
             if step >= total:
                 break
     t_train = time.time() - t1

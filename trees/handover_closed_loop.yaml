@@ -10,10 +10,11 @@ params:
   still_m: 0.02               # m, new window while the object's centroid moved more (still moving)
   slow_zone_m: 0.07           # m, slow down in the last 7 cm (the paper)
   slow_speed: 0.05            # m/s, speed cap inside the slow zone
-  stale_after_s: 0.1          # s, stop the arm when the camera's newest frame is older than this
-  results_max_age_s: 0.3      # s, ... or when perception's newest results are of a frame older
-                              #    than this (stopped delivering / fell behind); every node that
+  stale_after_s: 0.1          # s, abort (the arm stops) when the camera's newest frame is older
+  results_max_age_s: 0.3      # s, hold the arm while perception's newest results are of a frame
+                              #    older than this (the pipeline fell behind); every node that
                               #    reads perception ignores results older than this
+  results_give_up_s: 1.0      # s, ... and abort once they are older than this (stopped delivering)
   deviation_m: 0.05           # m, abort when the object is this far from where it should be
   human_margin_m: 0.005       # m, abort when a human point is this close to the gripper's
                               #    swept volume (fingers, the gap between them, the hand)
@@ -96,7 +97,8 @@ root:
                                  max_age_s: $results_max_age_s}
                       - type: MonitorPerception
                         name: Fresh
-                        params: {max_age_s: $stale_after_s, max_latency_s: $results_max_age_s}
+                        params: {max_age_s: $stale_after_s, max_latency_s: $results_max_age_s,
+                                 give_up_s: $results_give_up_s}
                       - type: MonitorDeviation
                         name: Deviation
                         params: {margin: $deviation_m, max_age_s: $results_max_age_s}

@@ -7,6 +7,7 @@ Written by the behaviours:
   ``grasp``        :class:`~.grasp_window.Grasp` -- the selected grasp (the servo target)
   ``grasp_frozen`` bool -- the closed-loop tracker stopped updating ``grasp``
   ``approach``     dict -- the servo's progress: ``distance``, ``angle``, ``T_target``
+  ``perception_hold`` bool -- perception's results are too old to move on: the servo holds still
   ``abort``        dict or None -- why the current attempt was aborted (``reason``, ``by``, ``t``)
   ``aborts``       list of dict -- every abort of this session
   ``fault``        dict or None -- the robot fault that started a recovery
@@ -20,6 +21,7 @@ ROBOT_STATE = "robot_state"
 GRASP = "grasp"
 GRASP_FROZEN = "grasp_frozen"
 APPROACH = "approach"
+PERCEPTION_HOLD = "perception_hold"
 ABORT = "abort"
 ABORTS = "aborts"
 FAULT = "fault"

@@ -104,7 +104,7 @@ class ServoToGrasp(_Commanding):
         "timeout_s": (float, 20.0, "fail if not at the grasp after this long (s)"),
     }
 
-    READS = (keys.ROBOT_STATE, keys.GRASP)
+    READS = (keys.ROBOT_STATE, keys.GRASP, keys.PERCEPTION_HOLD)
     WRITES = (keys.APPROACH,)
 
     def start(self) -> None:
@@ -148,6 +148,10 @@ class ServoToGrasp(_Commanding):
         if self.now() - self.t0 > p["timeout_s"]:
             self.feedback_message = f"servo timed out {to_grasp * 1000:.0f} mm from the grasp"
             return Status.FAILURE
+        if self.read(keys.PERCEPTION_HOLD, False):
+            self.robot.stop()
+            self.motion.reset_servo()  # set off again from rest (the rate limits' memory)
+            return self.say(f"holding for perception ({to_grasp * 1000:.0f} mm to the grasp)")
         self.send(dq)
         return self.say(f"{self.phase}: {distance * 1000:.0f} mm, {np.degrees(angle):.1f} deg "
                         f"to go ({to_grasp * 1000:.0f} mm to the grasp)")

@@ -107,30 +107,47 @@ class MonitorPerception(H2RBehaviour, OutcomeMixin):
     processing latency (about 100 ms on two CPU cores, 62.5 ms in the paper):
 
     - the camera's newest frame (``view.input_stamp``) older than ``max_age_s``: the frames
-      stopped (camera or driver gone). This is checked against the input, not the results, so
-      the arm stops ``max_age_s`` after the last frame whatever the pipeline's latency.
-    - the frame behind this tick's results older than ``max_latency_s``: the pipeline stopped
-      delivering or fell that far behind (a worker hung or crashed, the machine is overloaded);
-      acting on older results is acting on where the person was, not where they are.
+      stopped (camera or driver gone): abort. This is checked against the input, not the
+      results, so the arm stops ``max_age_s`` after the last frame whatever the latency.
+    - the frame behind this tick's results older than ``max_latency_s``: the pipeline fell
+      behind (an overloaded machine, a slow worker); moving on older results is moving on where
+      the person was. The arm is stopped and held (``perception_hold``, which ServoToGrasp
+      obeys) until fresh results arrive; past ``give_up_s`` the pipeline has stopped delivering
+      (a hung or crashed worker): abort.
 
-    Fails (an abort: the arm is stopped at once) on either, or when a perception worker reports
-    an error. Without a camera port the two are one: the results' frame against ``max_age_s``.
-    Run it in parallel with any motion that relies on perception.
+    Also aborts when a perception worker reports an error. Without a camera port the camera's
+    age is the results' age. Run it in parallel with any motion that relies on perception.
     """
 
     PARAMS = {
-        "max_age_s": (float, 0.1, "stop the arm when the camera's newest frame is older than "
-                                  "this (s)"),
-        "max_latency_s": (float, 0.3, "... or when the frame behind perception's newest results "
-                                      "is older than this (s)"),
+        "max_age_s": (float, 0.1, "abort when the camera's newest frame is older than this (s)"),
+        "max_latency_s": (float, 0.3, "hold the arm while the frame behind perception's newest "
+                                      "results is older than this (s) ..."),
+        "give_up_s": (float, 1.0, "... and abort once it is older than this (s)"),
     }
 
     READS = (keys.PERCEPTION,)
-    WRITES = (keys.ABORT,)
+    WRITES = (keys.ABORT, keys.PERCEPTION_HOLD)
+
+    def start(self) -> None:
+        self.holding = False
+        self.write(keys.PERCEPTION_HOLD, False)
+
+    def finish(self, new_status: Status) -> None:
+        self.write(keys.PERCEPTION_HOLD, False)
+
+    def hold(self, on: bool) -> None:
+        if on != self.holding:
+            self.holding = on
+            self.write(keys.PERCEPTION_HOLD, on)
+            self.timeline.add(self.now(), "perception_hold" if on else "perception_resumed")
+        if on:
+            self.robot.stop()
 
     def update(self) -> Status:
         view = self.read(keys.PERCEPTION)
-        limit, latency = self.params["max_age_s"], self.params["max_latency_s"]
+        p = self.params
+        limit = p["max_age_s"]
         if view is None or view.frame is None:
             return self.abort("no camera frame")
         now = self.now()
@@ -138,13 +155,16 @@ class MonitorPerception(H2RBehaviour, OutcomeMixin):
         if silent > limit:
             return self.abort(f"perception stale: newest camera frame {silent * 1000:.0f} ms "
                               f"old (limit {limit * 1000:.0f} ms)")
-        if view.input_stamp is None:
-            latency = limit
-        age = view.age(now)
-        if age > latency:
-            return self.abort(f"perception stale: newest results are of a frame "
-                              f"{age * 1000:.0f} ms old (limit {latency * 1000:.0f} ms)")
         if view.errors:
             name, text = sorted(view.errors.items())[0]
             return self.abort(f"perception worker {name} failed: {text}")
+        age = view.age(now)
+        if view.input_stamp is not None and age > p["give_up_s"]:
+            return self.abort(f"perception stale: newest results are of a frame "
+                              f"{age * 1000:.0f} ms old (limit {p['give_up_s'] * 1000:.0f} ms)")
+        if view.input_stamp is not None and age > p["max_latency_s"]:
+            self.hold(True)
+            return self.say(f"holding the arm: newest results are of a frame {age * 1000:.0f} ms "
+                            f"old (limit {p['max_latency_s'] * 1000:.0f} ms)")
+        self.hold(False)
         return self.say(f"fresh (camera {silent * 1000:.0f} ms, results {age * 1000:.0f} ms)")

@@ -226,15 +226,54 @@ def test_monitor_perception_tolerates_latency_but_stops_when_the_camera_stops():
     assert n < 200
 
 
-def test_monitor_perception_stops_when_the_results_stop_while_the_camera_runs():
+def test_monitor_perception_holds_the_arm_on_old_results_and_gives_up_later():
+    # the camera runs, the results stop at 2 s: from 2.3 s the arm is held (the servo obeys),
+    # at 3 s the attempt is aborted (perception stopped delivering)
     rig = make_rig()
     rig.ctx.camera = camera = FakeCamera()
-    tree = tree_of(rig, MonitorPerception("fresh", ctx=rig.ctx, max_age_s=0.1,
-                                          max_latency_s=0.3))
-    run(tree, rig, 200, feed=_lagging_feed(rig, camera, 1, results_stop_at=2.0))
+    py_trees.blackboard.Blackboard.set("/" + keys.GRASP, make_grasp([0.5, 0.0, 0.3]))
+    servo = ServoToGrasp("servo", ctx=rig.ctx, pregrasp=0.0, slow_zone=0.0)
+    fresh = MonitorPerception("fresh", ctx=rig.ctx, max_age_s=0.1, max_latency_s=0.3,
+                              give_up_s=1.0)
+    approach = py_trees.composites.Parallel(
+        "approach", policy=py_trees.common.ParallelPolicy.SuccessOnOne(),
+        children=[servo, fresh])
+    tree = tree_of(rig, approach)
+    feed = _lagging_feed(rig, camera, 1, results_stop_at=2.0)
+    held = []
+    for i in range(200):
+        feed(i)
+        tree.tick()
+        if tree.root.status != Status.RUNNING:
+            break
+        if bb(keys.PERCEPTION_HOLD):
+            held.append((rig.clock.now(), float(np.max(np.abs(rig.robot.dq)))))
+        rig.step()
     assert tree.root.status == Status.FAILURE
-    assert 2.0 + 0.3 - 2 * rig.dt < rig.clock.now() <= 2.0 + 0.3 + 2 * rig.dt
+    assert 2.0 + 1.0 - 2 * rig.dt < rig.clock.now() <= 2.0 + 1.0 + 2 * rig.dt
     assert "results" in bb(keys.ABORT)["reason"]
+    assert held and 2.3 - 2 * rig.dt < held[0][0] <= 2.3 + 2 * rig.dt
+    assert all(speed == 0.0 for t, speed in held)  # held still the whole time
+    kinds = [e["kind"] for e in rig.timeline.events]
+    assert "perception_hold" in kinds
+    assert bb(keys.PERCEPTION_HOLD) is False  # cleared when the monitor ends
+
+
+def test_monitor_perception_resumes_when_fresh_results_come_back():
+    rig = make_rig()
+    rig.ctx.camera = camera = FakeCamera()
+    tree = tree_of(rig, MonitorPerception("fresh", ctx=rig.ctx, max_latency_s=0.3))
+    feed_slow = _lagging_feed(rig, camera, 12)  # results 0.4 s behind: hold
+    for i in range(20):
+        feed_slow(i)
+        tree.tick()
+        rig.step()
+    assert tree.root.status == Status.RUNNING and bb(keys.PERCEPTION_HOLD) is True
+    f = camera.frame
+    rig.perception.view = PerceptionView(seq=f.seq, stamp=f.stamp, frame=f)  # caught up
+    tree.tick()
+    assert tree.root.status == Status.RUNNING and bb(keys.PERCEPTION_HOLD) is False
+    assert [e["kind"] for e in rig.timeline.events][-1] == "perception_resumed"
 
 
 def test_object_extent_is_where_the_fingers_must_pass():

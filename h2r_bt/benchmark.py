@@ -30,6 +30,7 @@ import os
 import platform
 import tempfile
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from multiprocessing import get_context
 from pathlib import Path
@@ -178,9 +179,21 @@ def _finite(value):
     return value
 
 
+class WorkerDied(H2RError):
+    """A worker process of ``--jobs`` died (killed, out of memory): the benchmark is incomplete."""
+
+    exit_code = 1
+
+
 def _job(args):
+    """Worker side of :func:`run_all`. A user error travels back as its text: exceptions with
+    their own constructors (LocatedError) do not survive pickling, and an unpicklable result
+    would break the whole pool."""
     spec, lockstep, factory = args
-    return run_one(spec, lockstep, factory)
+    try:
+        return run_one(spec, lockstep, factory)
+    except H2RError as exc:
+        return {"user_error": str(exc)}
 
 
 def progress_line(i: int, n: int, rec: dict) -> str:
@@ -217,12 +230,21 @@ def run_all(specs: Sequence[RunSpec], lockstep: bool, jobs: int = 1,
     # spawn: each worker starts clean (no forked EGL contexts, threads or locks)
     with ProcessPoolExecutor(max_workers=min(jobs, n), mp_context=get_context("spawn")) as pool:
         futures = {pool.submit(_job, (spec, lockstep, factory)): i for i, spec in enumerate(specs)}
+        done = 0
         try:
-            for done, future in enumerate(as_completed(futures), start=1):
+            for future in as_completed(futures):
                 i = futures[future]
-                records[i] = future.result()
+                try:
+                    record = future.result()
+                except BrokenProcessPool as exc:
+                    raise WorkerDied(f"a benchmark worker process died ({exc}); {done} of {n} "
+                                     "runs had finished, nothing written") from None
+                if "user_error" in record:
+                    raise H2RError(record["user_error"])
+                done += 1
+                records[i] = record
                 if progress:
-                    progress(progress_line(done, n, records[i]))
+                    progress(progress_line(done, n, record))
         except BaseException:
             for future in futures:
                 future.cancel()

@@ -25,3 +25,12 @@ class FakeSession:
 
     def close(self):
         self.closed = True
+
+
+class BadTreeSession(FakeSession):
+    """A tree that turned bad after the input check (edited mid-benchmark): a located error."""
+
+    def run(self):
+        from h2r_bt.errors import LocatedError, Location
+
+        raise LocatedError(Location(self.tree, 3, 7), "unknown parameter 'nope'")

@@ -10,7 +10,7 @@ import pytest
 from h2r_bt import benchmark as bm
 from h2r_bt.cli import main as h2r
 
-from bench_fakes import FakeSession
+from bench_fakes import BadTreeSession, FakeSession
 
 CFG = bm.bench_config()
 OUT = list(CFG["outcomes"])
@@ -118,6 +118,15 @@ def test_run_all_keeps_spec_order_and_turns_a_crash_into_error(jobs):
     summary = bm.summarize(records, CFG)
     assert summary["groups"][0]["counts"]["error"] == 1 and summary["totals"]["errors"] == 1
     assert summary["groups"][0]["time_to_handover_s"]["median"] == 2.5
+
+
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_a_user_error_in_a_run_stops_the_benchmark_as_one_line(jobs):
+    """Even from a worker process (a LocatedError does not survive pickling as itself)."""
+    specs = bm.plan(["trees/handover.yaml"], ["static-pinch"], seeds=2)
+    with pytest.raises(bm.H2RError) as err:
+        bm.run_all(specs, lockstep=True, jobs=jobs, factory=BadTreeSession)
+    assert str(err.value) == "trees/handover.yaml:3:7: unknown parameter 'nope'"
 
 
 def test_table1_specs_present_every_object():

@@ -103,7 +103,11 @@ def build_modules(cfg: dict, robot_cfg: Optional[dict] = None,
     target = TargetSelector(cfg["target"], cfg["detection"], cfg["grasp"]["plane_offset"])
     g = robot_cfg["gripper"]
     grasp = GraspSelector(cfg["grasp"], target, predict, float(g["max_width"]),
-                          float(g.get("width_margin", 0.0)), float(g.get("min_open_width", 0.0)))
+                          float(g.get("width_margin", 0.0)), float(g.get("min_open_width", 0.0)),
+                          geometry=g["geometry"],
+                          depth_offset=float((robot_cfg.get("grasp") or {}).get("depth_offset", 0.0)),
+                          grown_m=max(float(cfg["segmentation"]["hand"].get("margin_m", 0.0)),
+                                      float(cfg["segmentation"]["body"].get("margin_m", 0.0))))
     return {"detection": detection, "body": body, "hand": hand, "grasp": grasp}
 
 

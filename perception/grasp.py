@@ -13,9 +13,18 @@ For one frame and its layer-1 results:
 5. the **human filter**: the union of both human masks dilated with a 5x5 kernel, 2 iterations
    (the paper's 5 px margin), quality zeroed there and — with ``restrict_to_target`` — outside
    the target mask, after smoothing so no blur can leak quality back;
-6. the best pixel, deprojected with ``K`` at the object's measured surface depth (median of the
-   object's depth around it) and moved into the base frame with that frame's ``T_base_camera``;
-   width in metres = ``width_px * depth / fx``, clipped to the gripper's ``max_width``.
+6. the best pixel whose gripper stays off the person (``jaw_clearance``: the finger pads in the
+   image, and the whole gripper -- fingers and hand body, swept along the approach the tree will
+   take -- in 3-D against the lifted human pixels), deprojected with ``K`` at the object's
+   measured surface depth (median of the object's depth around it) and moved into the base frame
+   with that frame's ``T_base_camera``; width in metres = ``width_px * depth / fx``, clipped to
+   the gripper's ``max_width``;
+7. other closing directions (``rotations``): GG-CNN offers, in practice, one closing direction
+   relative to its input image. When no candidate of the unrotated crop is clear, the crop is
+   rotated by each of ``angles_deg``, GG-CNN predicts on it, and its maps are rotated back (the
+   angles shifted by the rotation): every direction gets its own predicted quality, and the best
+   clear candidate over all of them wins. The common case (a clear unrotated grasp) costs one
+   GG-CNN pass as before.
 """
 
 from __future__ import annotations
@@ -25,16 +34,57 @@ from typing import Callable
 import cv2
 import numpy as np
 
+from perception.ggcnn import GraspMaps
 from perception.imaging import deproject, dilate, to_base
 from perception.target import TargetSelector
 from perception.types import Grasp, GraspResult, frozen
+
+GEOMETRY_KEYS = ("finger_width", "finger_thickness", "finger_length", "hand_width", "hand_depth",
+                 "hand_length")
+
+
+def wrap_angle(a):
+    """Grasp angles are symmetric under a half turn: map into [-pi/2, pi/2)."""
+    return (np.asarray(a) + np.pi / 2) % np.pi - np.pi / 2
+
+
+def pitch_approach(approach: np.ndarray, closing: np.ndarray, max_down: float) -> np.ndarray:
+    """The approach axis turned about the closing axis until it points at most ``max_down`` rad
+    below the horizontal (base z up); unchanged when it already does or the closing axis is
+    (nearly) vertical. The tree turns GG-CNN's camera-ray approach the same way
+    (``h2r_bt.behaviours.motion_adapter.pitch_approach``, executive.yaml
+    ``grasp.max_approach_down_deg``): the check here must see the approach the arm will take."""
+    a = np.asarray(approach, float)
+    c = np.asarray(closing, float)
+    c = c - np.dot(c, a) * a
+    c /= np.linalg.norm(c)
+    if -a[2] <= np.sin(max_down):
+        return a
+    p = np.cross(c, a)
+    A, B, t = float(a[2]), float(p[2]), -float(np.sin(max_down))
+    R = float(np.hypot(A, B))
+    if R < 1e-9 or abs(t) > R:
+        return a
+    phi = float(np.arctan2(B, A))
+    thetas = [phi + np.arccos(t / R), phi - np.arccos(t / R)]
+    theta = min(((th + np.pi) % (2 * np.pi) - np.pi for th in thetas), key=abs)
+    out = a * np.cos(theta) + p * np.sin(theta)
+    return out / np.linalg.norm(out)
+
+
+def box_distance(local: np.ndarray, lo, hi) -> np.ndarray:
+    """Distance of points (..., 3) to the axis-aligned box [lo, hi] (0 inside)."""
+    gap = np.maximum(np.maximum(np.asarray(lo) - local, 0.0), np.maximum(local - np.asarray(hi), 0.0))
+    return np.sqrt((gap * gap).sum(axis=-1))
 
 
 class GraspSelector:
     """``selector(layer_input) -> GraspResult``; ``predict(depth_300) -> GraspMaps``."""
 
     def __init__(self, grasp_cfg: dict, target: TargetSelector, predict: Callable,
-                 max_width: float, open_margin: float = 0.02, min_open: float = 0.04):
+                 max_width: float, open_margin: float = 0.02, min_open: float = 0.04,
+                 geometry: dict | None = None, depth_offset: float = 0.0,
+                 grown_m: float = 0.0):
         self.target = target
         self.predict = predict
         self.size = int(grasp_cfg["crop_size"])
@@ -53,9 +103,18 @@ class GraspSelector:
         self.max_width = float(max_width)
         self.center_chord = bool(grasp_cfg["center_on_chord"])
         self.open_margin, self.min_open = float(open_margin), float(min_open)
+        if geometry is None:
+            from h2r_bt.config import load_config
+            geometry = load_config("robot")["gripper"]["geometry"]
+        missing = [k for k in GEOMETRY_KEYS if k not in geometry]
+        if missing:
+            raise ValueError(f"robot.yaml gripper.geometry lacks {', '.join(missing)}")
+        self.geometry = {k: float(geometry[k]) for k in GEOMETRY_KEYS}
+        self.depth_offset = float(depth_offset)
         j = grasp_cfg["jaw_clearance"]
         self.jaw_check = bool(j["enabled"])
-        self.finger_w, self.finger_t = float(j["finger_width_m"]), float(j["finger_thickness_m"])
+        self.finger_w = self.geometry["finger_width"]
+        self.finger_t = self.geometry["finger_thickness"]
         self.jaw_margin = float(j["margin_m"])
         self.jaw_depth_tol = float(j["depth_tolerance_m"])
         self.jaw_cell = int(j["cell_px"])
@@ -63,6 +122,34 @@ class GraspSelector:
         # Sample grid over one finger's footprint, in units of its half-sizes.
         gu, gv = np.meshgrid(np.linspace(-1, 1, 5), np.linspace(-1, 1, 9))
         self._grid = (gu.ravel(), gv.ravel())
+        v = j["volume"]
+        self.volume_check = self.jaw_check and bool(v["enabled"])
+        self.min_clearance = float(v["min_clearance_m"])
+        down = v["approach_down_deg"]
+        if down is None:
+            from h2r_bt.config import load_config
+            down = (load_config("executive").get("grasp") or {}).get("max_approach_down_deg")
+        self.max_down = None if down is None else float(np.radians(float(down)))
+        self.sweep = None if v["sweep_m"] is None else float(v["sweep_m"])
+        self.volume_stride = int(v["stride_px"])
+        self.fit_chord = bool(v["fit_chord"])
+        self.grown_m = float(grown_m)
+        self.ungrow_extra = int(v["ungrow_extra_px"])
+        self.chord_margin = float(v["chord_margin_m"])
+        self.volume_batch = max(int(v["batch"]), 1)
+        rot = grasp_cfg["rotations"]
+        self.rotations = [float(a) for a in rot["angles_deg"]] or [0.0]
+        if rot["when"] not in ("blocked", "always"):
+            raise ValueError(f"grasp.rotations.when: 'blocked' or 'always', not {rot['when']!r}")
+        self.rotate_always = rot["when"] == "always"
+
+    def ungrow_radius(self, frame, depth: float) -> int:
+        """Pixels of the segmentation's mask growth (``grown_m`` at ``depth``) plus
+        ``ungrow_extra_px``; 0 when nothing is taken back."""
+        if self.grown_m <= 0 and self.ungrow_extra <= 0:
+            return 0
+        return int(np.ceil(self.grown_m * float(frame.K[0, 0]) / max(depth, 0.05))) \
+            + self.ungrow_extra
 
     def crop_window(self, bbox, shape) -> tuple[int, int]:
         """Top-left (row, col) of the crop centred on ``bbox``, kept inside the image when the
@@ -118,7 +205,6 @@ class GraspSelector:
         r0, c0 = self.crop_window(target.bbox, frame.depth.shape)
         obj = self._cut(target.mask, r0, c0, False)
         depth = self.imaginary_plane(self._cut(frame.depth, r0, c0, 0.0), obj, target.mean_depth)
-        maps = self.predict(depth)
         blocked = cv2.dilate(self._cut(human, r0, c0, False).view(np.uint8), self.kernel,
                              iterations=self.iterations).astype(bool)
         allowed = ~blocked
@@ -128,22 +214,49 @@ class GraspSelector:
             if self.erode:
                 inside = cv2.erode(inside, np.ones((3, 3), np.uint8), iterations=self.erode)
             allowed &= inside.astype(bool)
-        quality = np.where(allowed, maps.quality, 0).astype(np.float32)
+        check = Clearance(self, frame, human, target, r0, c0)
+        plane = float(target.mean_depth + self.offset)
+        evaluated = []  # (rotation, maps, quality, candidates) per rotation, in evaluation order
+
+        def evaluate(rotation):
+            maps = self.rotated_maps(depth, plane, rotation)
+            quality = np.where(allowed, maps.quality, 0).astype(np.float32)
+            evaluated.append((rotation, maps, quality, self.candidates(quality, maps)))
+
+        evaluate(self.rotations[0])
+        picked = None if self.rotate_always else self.pick(evaluated, check)
+        if len(self.rotations) > 1 and (picked is None or not picked[3]):
+            # Blocked (or rotations always on): every closing direction gets its own prediction;
+            # the first map's candidates, already checked, are not checked again.
+            for rotation in self.rotations[1:]:
+                evaluate(rotation)
+            picked = self.pick(evaluated, check, skip_first=not self.rotate_always)
+        rotation, maps, quality, _ = evaluated[picked[0]] if picked else evaluated[0]
         result = dict(target=target, human_mask=human, blocked=frozen(blocked),
                       crop=(r0, c0, self.size), crop_depth=frozen(depth),
                       quality=frozen(quality), angle=frozen(maps.angle))
-        picked = self.pick(quality, maps, frame, human, r0, c0, target)
         if picked is None:
             return GraspResult(grasp=None, reason="no grasp away from people on the object",
                                **result)
-        r, c, fingers_clear = picked
+        _, r, c, clear, clearance = picked
         q = float(quality[r, c])
         row, col = r0 + r, c0 + c
         angle = float(maps.angle[r, c])
+        width_px = float(maps.width_px[r, c])
         if self.center_chord:
             nr, nc = self.centre_on_chord(target.mask, row, col, angle)
-            if 0 <= nr - r0 < self.size and 0 <= nc - c0 < self.size and allowed[nr - r0, nc - c0]:
-                row, col = nr, nc  # still off the human margin and inside the shrunk target
+            if (nr, nc) != (row, col) and 0 <= nr - r0 < self.size and 0 <= nc - c0 < self.size \
+                    and allowed[nr - r0, nc - c0]:
+                # still off the human margin and inside the shrunk target; and still clear
+                # (the clearance check already placed the gripper there: grasp.jaw_clearance.
+                # volume.fit_chord; without it, check the moved grasp again)
+                moved_ok = True
+                if clear and not self.fit_chord:
+                    ok, dist = check(np.array([nr - r0]), np.array([nc - c0]),
+                                     np.array([angle]), np.array([width_px]))
+                    moved_ok, clearance = bool(ok[0]), float(dist[0]) if ok[0] else clearance
+                if moved_ok:
+                    row, col = nr, nc
         z = self.surface_depth(frame.depth, target.mask, row, col, target.mean_depth)
         fx = float(frame.K[0, 0])
         p_cam = deproject(np.array([row]), np.array([col]), np.array([z]), frame.K)[0]
@@ -154,29 +267,44 @@ class GraspSelector:
         position = to_base(p_cam, T)
         T_grasp = np.eye(4)
         T_grasp[:3, :3], T_grasp[:3, 3] = R, position
-        r, c = row - r0, col - c0
-        width_px = float(maps.width_px[r, c])
         width_raw = width_px * z / fx
         grasp = Grasp(position_base=frozen(position), approach_base=frozen(approach),
                       closing_axis_base=frozen(closing), R_base_grasp=frozen(R),
                       T_base_grasp=frozen(T_grasp), angle=angle,
                       width=float(np.clip(width_raw, 0.0, self.max_width)), width_raw=width_raw,
                       width_px=width_px, quality=q, pixel=(row, col), depth=z,
-                      position_camera=frozen(p_cam), fingers_clear=fingers_clear)
+                      position_camera=frozen(p_cam), fingers_clear=clear,
+                      rotation_deg=rotation, clearance_m=clearance)
         return GraspResult(grasp=grasp, reason="", **result)
 
-    def pick(self, quality, maps, frame, human, r0, c0, target):
-        """(row, col, fingers_clear): the best allowed pixel (crop coordinates) whose fingers,
-        opened for its width, stay clear of human pixels (``jaw_clearance``) — or, when none
-        does, the best pixel with ``fingers_clear`` False; None without any candidate.
+    def rotated_maps(self, depth: np.ndarray, plane: float, degrees: float) -> GraspMaps:
+        """GG-CNN's maps for the crop rotated by ``degrees`` (counter-clockwise in the image),
+        rotated back onto the crop: quality and width at each crop pixel, and the angle in the
+        crop's own convention (the rotation taken off again, wrapped into [-pi/2, pi/2)).
+        The corners the rotation brings in are the imaginary plane."""
+        if degrees % 360.0 == 0.0:
+            return self.predict(depth)
+        s = self.size
+        centre = ((s - 1) / 2.0, (s - 1) / 2.0)
+        M = cv2.getRotationMatrix2D(centre, degrees, 1.0)
+        turned = cv2.warpAffine(depth, M, (s, s), flags=cv2.INTER_NEAREST,
+                                borderMode=cv2.BORDER_CONSTANT, borderValue=plane)
+        maps = self.predict(turned)
+        Mi = cv2.invertAffineTransform(M)
 
-        Candidates: the best pixel of each ``cell_px`` cell, best first (so grasps elsewhere on
-        the object, with other angles, get their turn). A finger's footprint — ``finger_width_m``
-        across the closing axis, ``finger_thickness_m`` along it, outside the opening, grown by
-        ``margin_m`` — is sampled in the image; a human pixel there that is not more than
-        ``depth_tolerance_m`` behind the grasp (the fingers sweep everything in front of it) or
-        has no reading blocks the candidate.
-        """
+        def back(image, interpolation):
+            return cv2.warpAffine(np.ascontiguousarray(image, np.float32), Mi, (s, s),
+                                  flags=interpolation, borderMode=cv2.BORDER_CONSTANT,
+                                  borderValue=0.0)
+
+        # A direction at angle a in the crop is at a + rotation in the turned image.
+        angle = wrap_angle(back(maps.angle, cv2.INTER_NEAREST) - np.radians(degrees))
+        return GraspMaps(back(maps.quality, cv2.INTER_LINEAR), angle.astype(np.float32),
+                         back(maps.width_px, cv2.INTER_LINEAR))
+
+    def candidates(self, quality, maps):
+        """(rows, cols, q, angle, width_px) in crop coordinates: the best pixel of each
+        ``cell_px`` cell, the best ``candidates`` cells, best first, at least ``min_quality``."""
         s, k = self.size, self.jaw_cell
         cells = quality[: s - s % k, : s - s % k].reshape(s // k, k, s // k, k)
         cells = cells.transpose(0, 2, 1, 3).reshape(s // k, s // k, k * k)
@@ -184,61 +312,80 @@ class GraspSelector:
         score = np.take_along_axis(cells, best[..., None], axis=2)[..., 0]
         order = np.argsort(-score, axis=None, kind="stable")[: self.jaw_candidates]
         order = order[score.ravel()[order] >= self.min_quality]
-        if order.size == 0:
-            return None
         ci, cj = np.divmod(order, s // k)
         bi, bj = np.divmod(best.ravel()[order], k)
         rows, cols = ci * k + bi, cj * k + bj
-        if not self.jaw_check:
-            return int(rows[0]), int(cols[0]), True
-        fx = float(frame.K[0, 0])
-        z = np.full(rows.shape, target.mean_depth)
-        theta = maps.angle[rows, cols].astype(np.float64)
-        width = np.clip(maps.width_px[rows, cols] * z / fx, 0, self.max_width)
-        open_w = np.maximum(width + self.open_margin, self.min_open)
-        scale = fx / z  # px per metre at the object
-        gu, gv = self._grid
-        hu = self.finger_t / 2 + self.jaw_margin  # half-size along the closing axis
-        hv = self.finger_w / 2 + self.jaw_margin  # half-size across it
-        H, W = human.shape
-        blocked = np.zeros(rows.shape, bool)
-        for side in (-1.0, 1.0):
-            u = side * (open_w / 2 + self.finger_t / 2)[:, None] + gu[None, :] * hu  # metres
-            v = np.broadcast_to(gv[None, :] * hv, u.shape)
-            cu, su = np.cos(theta)[:, None], np.sin(theta)[:, None]
-            pc = (c0 + cols)[:, None] + (u * cu + v * su) * scale[:, None]
-            pr = (r0 + rows)[:, None] + (-u * su + v * cu) * scale[:, None]
-            pr, pc = np.rint(pr).astype(int), np.rint(pc).astype(int)
-            inside = (pr >= 0) & (pr < H) & (pc >= 0) & (pc < W)
-            pr, pc = np.clip(pr, 0, H - 1), np.clip(pc, 0, W - 1)
-            d = frame.depth[pr, pc]
-            hit = inside & human[pr, pc] & (~(d > 0) | (d < z[:, None] + self.jaw_depth_tol))
-            blocked |= hit.any(axis=1)
-        clear = np.flatnonzero(~blocked)
-        if clear.size == 0:  # the tree's 3-D check has the last word on the best one
-            return int(rows[0]), int(cols[0]), False
-        return int(rows[clear[0]]), int(cols[clear[0]]), True
+        return (rows, cols, quality[rows, cols], maps.angle[rows, cols].astype(np.float64),
+                maps.width_px[rows, cols].astype(np.float64))
+
+    def pick(self, evaluated, check, skip_first: bool = False):
+        """(map index, row, col, clear, clearance_m): the best clear candidate over every map
+        evaluated so far (by predicted quality), or -- when none is clear -- the first map's
+        best with ``clear`` False; None without any candidate.
+
+        A candidate is clear when :class:`Clearance` passes it: its finger pads in the image and
+        the whole gripper in 3-D (``jaw_clearance``) keep off the person.
+        """
+        pool = [(q, i, n) for i, (_, _, _, cand) in enumerate(evaluated)
+                for n, q in enumerate(cand[2])]
+        if not pool:
+            return None
+        pool.sort(key=lambda t: (-t[0], t[1], t[2]))
+        first = next(((i, n) for _, i, n in pool if i == 0), None)
+        if skip_first:  # the first map's candidates were found blocked already
+            pool = [t for t in pool if t[1] != 0] or pool[:0]
+        if not self.jaw_check and pool:
+            i, n = pool[0][1], pool[0][2]
+            rows, cols = evaluated[i][3][:2]
+            return i, int(rows[n]), int(cols[n]), True, float("inf")
+        for start in range(0, len(pool), self.volume_batch):  # pool may be empty (skip_first)
+            batch = pool[start:start + self.volume_batch]
+            sel = [(evaluated[i][3], n) for _, i, n in batch]
+            r, c, _, a, w = (np.array([cand[f][n] for cand, n in sel]) for f in range(5))
+            ok, dist = check(r.astype(int), c.astype(int), a, w)
+            hit = np.flatnonzero(ok)
+            if hit.size:
+                _, i, n = batch[hit[0]]
+                return i, int(r[hit[0]]), int(c[hit[0]]), True, float(dist[hit[0]])
+        if first is None:  # the first map has no candidate; the tree's check decides on the best
+            if not pool:
+                return None
+            i, n = pool[0][1], pool[0][2]
+        else:
+            i, n = first
+        rows, cols = evaluated[i][3][:2]
+        return i, int(rows[n]), int(cols[n]), False, float("nan")
+
+    def chords(self, mask: np.ndarray, rows, cols, angles):
+        """(rows, cols, length_px) of the object's chord through each pixel along its closing
+        axis: the chord's middle (the pixel itself when that is off the mask) and its length."""
+        h, w = mask.shape
+        rows, cols = np.asarray(rows, float), np.asarray(cols, float)
+        dx, dy = np.cos(angles)[:, None], -np.sin(angles)[:, None]
+        steps = np.arange(1, 2 * self.size)[None, :]
+        ends = []
+        for sign in (-1.0, 1.0):
+            rr = np.rint(rows[:, None] + sign * dy * steps).astype(int)
+            cc = np.rint(cols[:, None] + sign * dx * steps).astype(int)
+            inside = (rr >= 0) & (rr < h) & (cc >= 0) & (cc < w)
+            on = inside & mask[np.clip(rr, 0, h - 1), np.clip(cc, 0, w - 1)]
+            off = ~on
+            first = np.where(off.any(axis=1), off.argmax(axis=1), steps.shape[1] - 1)
+            ends.append(sign * steps[0, first])
+        mid = (ends[0] + ends[1]) / 2.0
+        new_r = np.rint(rows + dy[:, 0] * mid).astype(int)
+        new_c = np.rint(cols + dx[:, 0] * mid).astype(int)
+        ok = (new_r >= 0) & (new_r < h) & (new_c >= 0) & (new_c < w)
+        ok[ok] = mask[new_r[ok], new_c[ok]]
+        new_r = np.where(ok, new_r, rows.astype(int))
+        new_c = np.where(ok, new_c, cols.astype(int))
+        return new_r, new_c, (ends[1] - ends[0] - 1).astype(float)
 
     def centre_on_chord(self, mask: np.ndarray, row: int, col: int, angle: float):
         """Move the grasp centre to the middle of the object's chord through it along the closing
         axis, so both fingers have the same room (GG-CNN's best pixel can sit off-centre)."""
-        h, w = mask.shape
-        dx, dy = np.cos(angle), -np.sin(angle)
-        steps = np.arange(1, 2 * self.size)
-        ends = []
-        for sign in (-1.0, 1.0):
-            rr = np.rint(row + sign * dy * steps).astype(int)
-            cc = np.rint(col + sign * dx * steps).astype(int)
-            inside = (rr >= 0) & (rr < h) & (cc >= 0) & (cc < w)
-            on = np.zeros(steps.shape, bool)
-            on[inside] = mask[rr[inside], cc[inside]]
-            off = np.flatnonzero(~on)
-            ends.append(sign * (off[0] if off.size else steps[-1]))
-        mid = (ends[0] + ends[1]) / 2.0
-        new_r, new_c = int(round(row + dy * mid)), int(round(col + dx * mid))
-        if 0 <= new_r < h and 0 <= new_c < w and mask[new_r, new_c]:
-            return new_r, new_c
-        return row, col
+        r, c, _ = self.chords(mask, [row], [col], np.array([angle], float))
+        return int(r[0]), int(c[0])
 
     def surface_depth(self, depth: np.ndarray, mask: np.ndarray, row: int, col: int,
                       fallback: float) -> float:
@@ -248,3 +395,129 @@ class GraspSelector:
         d = depth[r0:row + k + 1, c0:col + k + 1]
         m = mask[r0:row + k + 1, c0:col + k + 1] & (d > 0)
         return float(np.median(d[m])) if m.any() else float(fallback)
+
+
+class Clearance:
+    """Whether grasp candidates keep the gripper off the person, for one frame.
+
+    ``check(rows, cols, angles, widths_px)`` (crop coordinates, GG-CNN angles and pixel widths)
+    -> (clear: bool array, clearance_m: float array, inf without human points). Two tests:
+
+    - **fingers, in the image**: each finger pad's footprint -- ``finger_width`` across the
+      closing axis, ``finger_thickness`` along it outside the opening (grasp width +
+      ``width_margin``, at least ``min_open_width``), grown by ``margin_m`` -- is sampled; a
+      human pixel there not more than ``depth_tolerance_m`` behind the grasp, or without a
+      reading, blocks (the fingers sweep everything in front of the grasp).
+    - **the whole gripper, in 3-D** (``volume``): the human pixels with depth (every
+      ``stride_px``-th), lifted to the base frame, must stay ``min_clearance_m`` from the
+      fingers with the gap between them and the hand body behind them (robot.yaml
+      ``gripper.geometry``), at the TCP (the grasp point plus ``depth_offset`` along the approach)
+      and swept back along the approach (``sweep_m``, or to the camera). The approach is the
+      camera ray pitched about the closing axis as the tree pitches it (``approach_down_deg``), so
+      this is the geometry of the tree's own check (``human_clearance``); it uses perception's
+      grown masks, the tree takes that growth back: the tree sees at least this clearance.
+    """
+
+    def __init__(self, sel: GraspSelector, frame, human, target, r0: int, c0: int):
+        self.sel, self.frame, self.human, self.target = sel, frame, human, target
+        self.r0, self.c0 = r0, c0
+        self._points = None
+
+    def points(self) -> np.ndarray:
+        """Human pixels with depth as (N, 3) base-frame points (computed once per frame)."""
+        if self._points is None:
+            k = self.sel.volume_stride
+            human = self.human
+            radius = self.sel.ungrow_radius(self.frame, self.target.mean_depth)
+            if radius > 0 and human.any():
+                # The segmentation's growth lands on the object's own surface right where the
+                # fingers go; take it back (a closing of the raw mask: no finger is lost) and
+                # judge distances in 3-D instead, as the tree does (ungrown_human_mask).
+                kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1,) * 2)
+                human = cv2.erode(human.view(np.uint8), kernel).astype(bool)
+            rows, cols = np.nonzero(human[::k, ::k])
+            rows, cols = rows * k, cols * k
+            z = self.frame.depth[rows, cols].astype(np.float64)
+            ok = z > 0
+            cam = deproject(rows[ok], cols[ok], z[ok], self.frame.K)
+            self._points = to_base(cam, self.frame.T_base_camera)
+        return self._points
+
+    def __call__(self, rows, cols, angles, widths_px):
+        sel, frame = self.sel, self.frame
+        fx = float(frame.K[0, 0])
+        z = np.full(rows.shape, float(self.target.mean_depth))
+        width = np.clip(widths_px * z / fx, 0, sel.max_width)
+        open_w = np.maximum(width + sel.open_margin, sel.min_open)
+        clear = ~self.fingers_blocked(rows, cols, angles, z, open_w)
+        dist = np.full(rows.shape, np.inf)
+        if sel.volume_check and clear.any():
+            idx = np.flatnonzero(clear)
+            r, c = self.r0 + rows[idx], self.c0 + cols[idx]
+            wide = open_w[idx]
+            if sel.fit_chord:
+                # The tree centres the fingers on the object and opens them for its extent:
+                # check that gripper (chord middle, opening >= chord + chord_margin_m).
+                cr, cc, length = sel.chords(self.target.mask, r, c, angles[idx])
+                if sel.center_chord:
+                    r, c = cr, cc
+                wide = np.maximum(wide, np.minimum(length * z[idx] / fx + sel.chord_margin,
+                                                   sel.max_width))  # opens at most that far
+            dist[idx] = self.volume_clearance(r, c, angles[idx], wide)
+            clear &= dist >= sel.min_clearance
+        return clear, dist
+
+    def fingers_blocked(self, rows, cols, theta, z, open_w):
+        sel, frame, human = self.sel, self.frame, self.human
+        scale = float(frame.K[0, 0]) / z  # px per metre at the object
+        gu, gv = sel._grid
+        hu = sel.finger_t / 2 + sel.jaw_margin  # half-size along the closing axis
+        hv = sel.finger_w / 2 + sel.jaw_margin  # half-size across it
+        H, W = human.shape
+        blocked = np.zeros(rows.shape, bool)
+        cu, su = np.cos(theta)[:, None], np.sin(theta)[:, None]
+        for side in (-1.0, 1.0):
+            u = side * (open_w / 2 + sel.finger_t / 2)[:, None] + gu[None, :] * hu  # metres
+            v = np.broadcast_to(gv[None, :] * hv, u.shape)
+            pc = (self.c0 + cols)[:, None] + (u * cu + v * su) * scale[:, None]
+            pr = (self.r0 + rows)[:, None] + (-u * su + v * cu) * scale[:, None]
+            pr, pc = np.rint(pr).astype(int), np.rint(pc).astype(int)
+            inside = (pr >= 0) & (pr < H) & (pc >= 0) & (pc < W)
+            pr, pc = np.clip(pr, 0, H - 1), np.clip(pc, 0, W - 1)
+            d = frame.depth[pr, pc]
+            hit = inside & human[pr, pc] & (~(d > 0) | (d < z[:, None] + sel.jaw_depth_tol))
+            blocked |= hit.any(axis=1)
+        return blocked
+
+    def volume_clearance(self, rows, cols, theta, open_w) -> np.ndarray:
+        """Smallest distance (m) from a human point to each candidate's swept gripper volume
+        (``rows``/``cols``: full-image pixels, ``open_w``: openings in m)."""
+        sel, frame, g = self.sel, self.frame, self.sel.geometry
+        pts = self.points()
+        if pts.shape[0] == 0:
+            return np.full(rows.shape, np.inf)
+        T = np.asarray(frame.T_base_camera, np.float64)
+        row, col = rows, cols  # full-image pixels
+        d = frame.depth[row, col].astype(np.float64)
+        on = self.target.mask[row, col] & (d > 0)
+        z = np.where(on, d, float(self.target.mean_depth))
+        p = to_base(deproject(row, col, z, frame.K), T)
+        out = np.empty(rows.shape)
+        fw, ft, fl = g["finger_width"] / 2, g["finger_thickness"], g["finger_length"]
+        hd, hw, hl = g["hand_depth"] / 2, g["hand_width"] / 2, g["hand_length"]
+        for n in range(rows.size):
+            closing = T[:3, :3] @ np.array([np.cos(theta[n]), -np.sin(theta[n]), 0.0])
+            approach = T[:3, 2]
+            if sel.max_down is not None:
+                approach = pitch_approach(approach, closing, sel.max_down)
+            closing = closing - np.dot(closing, approach) * approach
+            closing /= np.linalg.norm(closing)
+            x = np.cross(closing, approach)
+            tcp = p[n] + sel.depth_offset * approach
+            travel = sel.sweep if sel.sweep is not None else float(np.linalg.norm(T[:3, 3] - tcp))
+            local = (pts - tcp) @ np.column_stack([x, closing, approach])
+            fy = open_w[n] / 2 + ft
+            d_f = box_distance(local, (-fw, -fy, -fl - travel), (fw, fy, 0.0))
+            d_h = box_distance(local, (-hd, -hw, -fl - hl - travel), (hd, hw, -fl))
+            out[n] = min(float(d_f.min()), float(d_h.min()))
+        return out

@@ -114,8 +114,13 @@ class Grasp:
       ``width_raw`` before clipping, ``width_px`` in image pixels.
     - ``quality``: GG-CNN quality at the chosen pixel; ``pixel`` (row, col) in the frame;
       ``depth``: camera-frame z of the point (m); ``position_camera`` the point in the camera frame.
-    - ``fingers_clear``: the gripper's finger footprints (opened for ``width``) hit no human pixel
-      in the image; False when no candidate managed that and this is simply the best one.
+    - ``fingers_clear``: the gripper keeps off the person (grasp.jaw_clearance): its finger
+      footprints (opened for ``width``) hit no human pixel in the image and its whole volume
+      (fingers, hand body, swept along the approach) stays ``min_clearance_m`` from every human
+      point; False when no candidate managed that and this is simply the best one.
+    - ``rotation_deg``: the rotation of GG-CNN's input crop this grasp came from (grasp.rotations).
+    - ``clearance_m``: the gripper volume's distance to the nearest human point (inf: none seen,
+      or the volume check off; nan: not clear, not measured).
     """
 
     position_base: np.ndarray
@@ -132,6 +137,8 @@ class Grasp:
     depth: float
     position_camera: np.ndarray
     fingers_clear: bool = True
+    rotation_deg: float = 0.0
+    clearance_m: float = float("inf")
 
 
 @dataclass(frozen=True)

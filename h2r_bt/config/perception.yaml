@@ -98,19 +98,43 @@ grasp:
   target_erode_px: 6         # ... shrunk by this: the point is inside the outline, clear of anything peeking from behind it
   min_quality: 0.05          # no grasp below this quality
   center_on_chord: true      # move the centre to the middle of the object along the closing axis
-  # The fingers, opened to the grasp width + robot.yaml gripper.width_margin (at least
-  # min_open_width), must not land on a person: candidates whose finger footprints hit a human
-  # pixel (not more than depth_tolerance_m behind the grasp) are skipped for the next best.
-  # When none is clear the best is kept with Grasp.fingers_clear = False (the tree's 3-D
-  # gripper-volume check decides).
+  # The gripper must stay off the person (sizes: robot.yaml gripper.geometry, the one place).
+  # Candidates (the best pixel of each cell_px cell, best first) are skipped for the next best when
+  # - fingers: a finger pad's footprint in the image (opened to the grasp width +
+  #   robot.yaml gripper.width_margin, at least min_open_width, grown by margin_m) lands on a human
+  #   pixel not more than depth_tolerance_m behind the grasp or without a reading, or
+  # - volume: the whole gripper in 3-D (fingers, the gap, the hand body; at the TCP =
+  #   grasp + robot.yaml grasp.depth_offset along the approach, swept back sweep_m along it, the
+  #   approach pitched as the tree does) is nearer than min_clearance_m to a human point.
+  # When none is clear the best is kept with Grasp.fingers_clear = False (the tree's check decides).
   jaw_clearance:
     enabled: true
-    finger_width_m: 0.022    # pad width across the closing axis (executive.yaml gripper_volume)
-    finger_thickness_m: 0.012  # along the closing axis, outside the opening
-    margin_m: 0.01           # footprint grown by this
+    margin_m: 0.01           # finger footprint grown by this
     depth_tolerance_m: 0.03  # human pixels farther than this behind the grasp are not in the way
     cell_px: 6               # one candidate per 6x6 cell of the quality map ...
-    candidates: 150          # ... the best this many cells, best first
+    candidates: 150          # ... the best this many cells, best first (each map)
+    volume:
+      enabled: true
+      min_clearance_m: 0.02  # the trees ask 0.015 (SelectGrasp/TrackGrasp min_clearance) of the
+                             # window mean and the fitted grasp: 5 mm to spare for both
+      approach_down_deg: null  # pitch the approach to at most this far below the horizontal;
+                               # null: executive.yaml grasp.max_approach_down_deg (the tree's)
+      sweep_m: null          # swept back this far along the approach; null: to the camera
+      stride_px: 2           # every n-th human pixel in each direction (the trees': 2)
+      ungrow_extra_px: 2     # the masks' growth (segmentation margin_m) is taken back first, plus
+                             # this (edge bleed onto the object), as the trees do; the finger
+                             # pads' image check above keeps the grown masks
+      fit_chord: true        # check the gripper as the tree fits it (SelectGrasp fit_object):
+                             # centred on the object's chord along the closing axis (with
+                             # center_on_chord) and opened at least to the chord + ...
+      chord_margin_m: 0.01   # ... this (the trees' span_margin)
+      batch: 16              # candidates checked per vectorised batch (first clear one wins)
+  # Other closing directions: GG-CNN predicts on the crop rotated by each angle (the maps rotated
+  # back, angles shifted), so every direction gets its own predicted quality. Only when no
+  # candidate of the unrotated map is clear (when: blocked; always: every frame, 4x the GG-CNN time).
+  rotations:
+    angles_deg: [0, 45, 90, 135]   # counter-clockwise in the image; the first on every frame,
+    when: blocked            # the others: blocked (only when no candidate of the first is clear) | always
   surface_window: 2          # px half-window: grasp depth = median of object depth around the pixel
   weights: null              # GG-CNN weights file (null: the shipped ones, see ggcnn.yaml)
   backend: fastest           # GG-CNN backend: fastest (timed here) | auto | onnxruntime | opencv | torch

@@ -42,6 +42,15 @@ gripper:
   empty_width: 0.004              # m, fingers closer than this have closed on nothing
   holding_min_force: 5.0          # N, a held object pushes back with at least this force
   holding_min_width: 0.004        # m, a held object keeps the fingers at least this far apart
+  # The Franka hand's shape (m), the one place for it: perception's grasp clearance check and the
+  # trees' human-clearance checks. Fingers: two pads at the opening; hand: the body behind them.
+  geometry:
+    finger_width: 0.022           # pad width, across the closing axis
+    finger_thickness: 0.012       # along the closing axis, outside the opening
+    finger_length: 0.054          # along the approach axis, back from the TCP
+    hand_width: 0.204             # along the closing axis
+    hand_depth: 0.064             # across the closing axis
+    hand_length: 0.06             # along the approach axis, behind the fingers
 
 # ---- control/ (issue 4) ----
 joint_limits:

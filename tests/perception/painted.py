@@ -27,8 +27,9 @@ def camera_pose() -> np.ndarray:
 
 def scene(seq: int = 0, obj: bool = True, human: bool = True, obj_depth: float = 0.45,
           obj_size=(0.06, 0.08), shift=(0, 0), stamp: float = 0.0, h: int = 480, w: int = 640,
-          obj_colour=OBJECT) -> Frame:
-    """One frame. ``shift`` moves hand and object by (rows, cols) pixels."""
+          obj_colour=OBJECT, palm_behind_m: float = 0.02) -> Frame:
+    """One frame. ``shift`` moves hand and object by (rows, cols) pixels; the palm is
+    ``palm_behind_m`` behind the object."""
     fx = K[0, 0] * w / 640.0
     k = np.array([[fx, 0, w / 2], [0, fx, h / 2], [0, 0, 1.0]])
     rgb = np.zeros((h, w, 3), np.uint8)
@@ -57,8 +58,8 @@ def scene(seq: int = 0, obj: bool = True, human: bool = True, obj_depth: float =
         slope = obj_depth + 0.03 + (rows - cy) / h * 0.3
         paint(arm, SHIRT, slope.astype(np.float32), TruthLabel.HUMAN)
         # Palm below/behind the object and two fingers pinching its sides.
-        palm = rect(0.0, 0.05, 0.045, 0.03, obj_depth + 0.02)
-        paint(palm, SKIN, obj_depth + 0.02, TruthLabel.HUMAN)
+        palm = rect(0.0, 0.05, 0.045, 0.03, obj_depth + palm_behind_m)
+        paint(palm, SKIN, obj_depth + palm_behind_m, TruthLabel.HUMAN)
     if obj:
         ow, oh = obj_size
         paint(rect(0.0, -0.005, ow / 2, oh / 2, obj_depth), obj_colour, obj_depth,

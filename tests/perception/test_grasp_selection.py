@@ -130,9 +130,10 @@ def test_fingers_must_not_land_on_the_hand_holding_the_object():
     """The painted hand pinches the box from left and right: a horizontal closing axis would
     put the gripper's fingers on the person's fingers; a vertical one keeps them clear."""
     frame = scene(obj_size=(0.09, 0.08))  # wide enough for a finger pad between their fingers
-    blocked = run(frame, Scripted(angle=0.0), overrides=()).grasp
+    pads = ("grasp.rotations.angles_deg=[0]", "grasp.jaw_clearance.volume.enabled=false")
+    blocked = run(frame, Scripted(angle=0.0), overrides=pads).grasp
     assert blocked is not None and not blocked.fingers_clear
-    ok = run(frame, Scripted(angle=np.pi / 2), overrides=()).grasp
+    ok = run(frame, Scripted(angle=np.pi / 2), overrides=pads).grasp
     assert ok is not None and ok.fingers_clear
     # Both finger pads (opened to width + 2 cm, >= 4 cm) land on no human pixel in their way
     # (the torso 0.4 m behind the object is not).

@@ -128,6 +128,9 @@ root:
                 children:
                   - type: StopArm
                     name: Stop
+                  - type: WaitForCamera
+                    name: CameraBack      # never back out or go home blind
+                    params: {max_age_s: $stale_after_s}
                   - type: RetreatFromGrasp
                     name: BackOut
                     params: {when_within: 0.2}

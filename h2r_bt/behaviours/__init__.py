@@ -11,12 +11,13 @@ from h2r_bt.behaviours.gripper import CheckHeld, CloseGripper, OpenGripper
 from h2r_bt.behaviours.grasp import SelectGrasp, TrackGrasp
 from h2r_bt.behaviours.monitors import MonitorDeviation, MonitorHumanProximity, RobotFault
 from h2r_bt.behaviours.motion import MoveToNamedPose, RetreatFromGrasp, ServoToGrasp, StopArm
-from h2r_bt.behaviours.perception import GatherPerception, MonitorPerception, WaitForObject
+from h2r_bt.behaviours.perception import (GatherPerception, MonitorPerception, WaitForCamera,
+                                          WaitForObject)
 from h2r_bt.behaviours.session import (ClearRobotError, RestartAfterAbort, ResumeAfterRecovery,
                                        SetOutcome)
 
 ALL = (
-    GatherPerception, WaitForObject, MonitorPerception, SelectGrasp, TrackGrasp,
+    GatherPerception, WaitForObject, MonitorPerception, WaitForCamera, SelectGrasp, TrackGrasp,
     MoveToNamedPose, ServoToGrasp, RetreatFromGrasp, StopArm, OpenGripper, CloseGripper,
     CheckHeld, MonitorDeviation, MonitorHumanProximity, RobotFault, ClearRobotError, SetOutcome,
     RestartAfterAbort, ResumeAfterRecovery,

@@ -99,6 +99,34 @@ class WaitForObject(H2RBehaviour, OutcomeMixin):
         return self.say(f"waiting for an object ({waited:.1f} s)")
 
 
+@register_behaviour("WaitForCamera")
+class WaitForCamera(H2RBehaviour):
+    """Hold the arm still until the camera delivers again: succeed once its newest frame is
+    younger than ``max_age_s`` (at once when it already is). Put it before any motion that
+    follows an abort: after the camera went silent the arm must not back out or go home
+    blind, past a person it can no longer see. RUNNING (arm stopped) for as long as it takes.
+    """
+
+    PARAMS = {
+        "max_age_s": (float, 0.1, "the camera's newest frame must be younger than this (s)"),
+    }
+
+    READS = (keys.PERCEPTION,)
+
+    def start(self) -> None:
+        self.t0 = self.now()
+
+    def update(self) -> Status:
+        view = self.read(keys.PERCEPTION)
+        now = self.now()
+        if view is not None and view.frame is not None \
+                and view.input_age(now) <= self.params["max_age_s"]:
+            self.feedback_message = "camera delivering"
+            return Status.SUCCESS
+        self.robot.stop()
+        return self.say(f"waiting for the camera ({now - self.t0:.1f} s), arm held")
+
+
 @register_behaviour("MonitorPerception")
 class MonitorPerception(H2RBehaviour, OutcomeMixin):
     """Stop the arm when perception stops delivering; RUNNING while it keeps up.

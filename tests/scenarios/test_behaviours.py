@@ -8,7 +8,7 @@ from py_trees.common import Status
 from h2r_bt.behaviours import (CloseGripper, GatherPerception, MonitorDeviation,
                                MonitorHumanProximity, MonitorPerception, MoveToNamedPose,
                                RestartAfterAbort, ResumeAfterRecovery, RobotFault, SelectGrasp,
-                               ServoToGrasp, TrackGrasp, WaitForObject, keys)
+                               ServoToGrasp, TrackGrasp, WaitForCamera, WaitForObject, keys)
 from h2r_bt.behaviours.view import PerceptionView
 from h2r_bt.leaves import WaitFor
 from h2r_bt.ports import RobotError
@@ -274,6 +274,24 @@ def test_monitor_perception_resumes_when_fresh_results_come_back():
     tree.tick()
     assert tree.root.status == Status.RUNNING and bb(keys.PERCEPTION_HOLD) is False
     assert [e["kind"] for e in rig.timeline.events][-1] == "perception_resumed"
+
+
+def test_wait_for_camera_holds_the_arm_until_frames_come_again():
+    rig = make_rig()
+    rig.ctx.camera = camera = FakeCamera()
+    camera.frame = make_frame(0, 0.0)
+    rig.perception.view = PerceptionView(seq=0, stamp=0.0, frame=camera.frame)
+    rig.robot.dq = np.ones(7) * 0.1
+    tree = tree_of(rig, WaitForCamera("camera", ctx=rig.ctx, max_age_s=0.1))
+    rig.clock.advance(0.2)  # the camera went silent 0.2 s ago
+    for _ in range(30):  # 1 s more without a new frame: waits, arm held
+        tree.tick()
+        assert tree.root.status == Status.RUNNING
+        assert np.all(rig.robot.dq == 0)
+        rig.step()
+    camera.frame = make_frame(1, rig.clock.now())
+    tree.tick()
+    assert tree.root.status == Status.SUCCESS
 
 
 def test_object_extent_is_where_the_fingers_must_pass():

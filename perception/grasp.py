@@ -142,6 +142,8 @@ class GraspSelector:
         if rot["when"] not in ("blocked", "always"):
             raise ValueError(f"grasp.rotations.when: 'blocked' or 'always', not {rot['when']!r}")
         self.rotate_always = rot["when"] == "always"
+        self.prefer_last = bool(rot["prefer_last"])
+        self._last_rotation = None  # the rotation of the previous frame's clear grasp
 
     def ungrow_radius(self, frame, depth: float) -> int:
         """Pixels of the segmentation's mask growth (``grown_m`` at ``depth``) plus
@@ -226,11 +228,23 @@ class GraspSelector:
         evaluate(self.rotations[0])
         picked = None if self.rotate_always else self.pick(evaluated, check)
         if len(self.rotations) > 1 and (picked is None or not picked[3]):
-            # Blocked (or rotations always on): every closing direction gets its own prediction;
-            # the first map's candidates, already checked, are not checked again.
-            for rotation in self.rotations[1:]:
+            # Blocked (or rotations always on): other closing directions get their own
+            # prediction; the first map's candidates, already checked, are not checked again.
+            rest = self.rotations[1:]
+            last = self._last_rotation
+            if self.prefer_last and not self.rotate_always and last in rest:
+                # The direction that won on the previous frame first: a clear candidate there
+                # ends the search (two network passes, and the same direction frame to frame)
+                evaluate(last)
+                picked = self.pick(evaluated, check, skip=(0,))
+                rest = [] if picked is not None and picked[3] else [r for r in rest if r != last]
+            for rotation in rest:
                 evaluate(rotation)
-            picked = self.pick(evaluated, check, skip_first=not self.rotate_always)
+            if rest:
+                checked = () if self.rotate_always else tuple(range(len(evaluated) - len(rest)))
+                picked = self.pick(evaluated, check, skip=checked)
+        self._last_rotation = (evaluated[picked[0]][0] if picked is not None and picked[3]
+                               else None)
         rotation, maps, quality, _ = evaluated[picked[0]] if picked else evaluated[0]
         result = dict(target=target, human_mask=human, blocked=frozen(blocked),
                       crop=(r0, c0, self.size), crop_depth=frozen(depth),
@@ -318,7 +332,7 @@ class GraspSelector:
         return (rows, cols, quality[rows, cols], maps.angle[rows, cols].astype(np.float64),
                 maps.width_px[rows, cols].astype(np.float64))
 
-    def pick(self, evaluated, check, skip_first: bool = False):
+    def pick(self, evaluated, check, skip: tuple = ()):
         """(map index, row, col, clear, clearance_m): the best clear candidate over every map
         evaluated so far (by predicted quality), or -- when none is clear -- the first map's
         best with ``clear`` False; None without any candidate.
@@ -332,13 +346,13 @@ class GraspSelector:
             return None
         pool.sort(key=lambda t: (-t[0], t[1], t[2]))
         first = next(((i, n) for _, i, n in pool if i == 0), None)
-        if skip_first:  # the first map's candidates were found blocked already
-            pool = [t for t in pool if t[1] != 0] or pool[:0]
+        if skip:  # these maps' candidates were found blocked already
+            pool = [t for t in pool if t[1] not in skip]
         if not self.jaw_check and pool:
             i, n = pool[0][1], pool[0][2]
             rows, cols = evaluated[i][3][:2]
             return i, int(rows[n]), int(cols[n]), True, float("inf")
-        for start in range(0, len(pool), self.volume_batch):  # pool may be empty (skip_first)
+        for start in range(0, len(pool), self.volume_batch):  # pool may be empty (skip)
             batch = pool[start:start + self.volume_batch]
             sel = [(evaluated[i][3], n) for _, i, n in batch]
             r, c, _, a, w = (np.array([cand[f][n] for cand, n in sel]) for f in range(5))

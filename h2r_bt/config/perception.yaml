@@ -135,6 +135,8 @@ grasp:
   rotations:
     angles_deg: [0, 45, 90, 135]   # counter-clockwise in the image; the first on every frame,
     when: blocked            # the others: blocked (only when no candidate of the first is clear) | always
+    prefer_last: true        # blocked: try the previous frame's winning direction first and stop
+                             # there when it has a clear candidate (2 passes, a steady direction)
   surface_window: 2          # px half-window: grasp depth = median of object depth around the pixel
   weights: null              # GG-CNN weights file (null: the shipped ones, see ggcnn.yaml)
   backend: fastest           # GG-CNN backend: fastest (timed here) | auto | onnxruntime | opencv | torch

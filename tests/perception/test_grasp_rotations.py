@@ -8,6 +8,7 @@ so every grasp it returned was one the tree's 3-D check (``human_clearance``) re
 """
 
 import types
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -103,6 +104,23 @@ def test_only_a_rotated_closing_direction_clears_the_pinching_fingers():
     assert abs(abs(g.angle) - np.pi / 2) < 1e-3
     assert g.clearance_m >= 0.02
     assert net.calls == 4  # blocked: all four directions evaluated
+
+
+def test_blocked_frames_try_the_last_winning_direction_first():
+    """Next frame, still blocked: the direction that won is tried right after the unrotated
+    one and, clear again, ends the search (two passes instead of four, the same direction)."""
+    frame = scene(obj_size=(0.09, 0.05), palm_behind_m=0.05)
+    net = Scripted(angle=0.0)
+    pipe = pipeline(net)
+    first = pipe.process(frame).grasp
+    assert net.calls == 4 and first.rotation_deg == 90.0
+    second = pipe.process(replace(frame, seq=1, stamp=0.033)).grasp
+    assert net.calls == 6 and second.rotation_deg == 90.0 and second.fingers_clear
+    full = Scripted(angle=0.0)
+    pipe = pipeline(full, "grasp.rotations.prefer_last=false")
+    pipe.process(frame)
+    pipe.process(replace(frame, seq=1, stamp=0.033))
+    assert full.calls == 8
 
 
 def test_common_case_costs_one_network_pass():

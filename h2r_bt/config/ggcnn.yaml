@@ -90,7 +90,7 @@ train:
   rotate: true                    # random rotation augmentation
   zoom: [0.8, 1.25]               # random zoom (scale) factor, log-uniform
   noise_sigma: 0.002              # m, extra Gaussian noise on the input
-  threads: 2
+  threads: 2                     # torch threads; on a loaded shared machine 1 was 3.4x faster per step (model card), the shipped run used 1
   val_count: 50                   # images of a separate val split (train seed + 1) scored after each epoch
 
 tests:

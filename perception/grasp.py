@@ -72,12 +72,6 @@ def pitch_approach(approach: np.ndarray, closing: np.ndarray, max_down: float) -
     return out / np.linalg.norm(out)
 
 
-def box_distance(local: np.ndarray, lo, hi) -> np.ndarray:
-    """Distance of points (..., 3) to the axis-aligned box [lo, hi] (0 inside)."""
-    gap = np.maximum(np.maximum(np.asarray(lo) - local, 0.0), np.maximum(local - np.asarray(hi), 0.0))
-    return np.sqrt((gap * gap).sum(axis=-1))
-
-
 class GraspSelector:
     """``selector(layer_input) -> GraspResult``; ``predict(depth_300) -> GraspMaps``."""
 
@@ -352,8 +346,13 @@ class GraspSelector:
             i, n = pool[0][1], pool[0][2]
             rows, cols = evaluated[i][3][:2]
             return i, int(rows[n]), int(cols[n]), True, float("inf")
-        for start in range(0, len(pool), self.volume_batch):  # pool may be empty (skip)
-            batch = pool[start:start + self.volume_batch]
+        # The best candidate alone first (the common case: it is clear), then in batches.
+        starts = [0, 1] + list(range(1 + self.volume_batch, len(pool), self.volume_batch))
+        for k, start in enumerate(starts):  # pool may be empty (skip)
+            if start >= len(pool):
+                break
+            end = starts[k + 1] if k + 1 < len(starts) else len(pool)
+            batch = pool[start:end]
             sel = [(evaluated[i][3], n) for _, i, n in batch]
             r, c, _, a, w = (np.array([cand[f][n] for cand, n in sel]) for f in range(5))
             ok, dist = check(r.astype(int), c.astype(int), a, w)
@@ -529,9 +528,14 @@ class Clearance:
             x = np.cross(closing, approach)
             tcp = p[n] + sel.depth_offset * approach
             travel = sel.sweep if sel.sweep is not None else float(np.linalg.norm(T[:3, 3] - tcp))
-            local = (pts - tcp) @ np.column_stack([x, closing, approach])
+            # TCP-frame coordinates (x across the closing axis, y along it, z the approach);
+            # both boxes are symmetric in x and y: distance = norm of the per-axis gaps.
+            lx, ly, lz = np.abs(pts @ x - x @ tcp), np.abs(pts @ closing - closing @ tcp), \
+                pts @ approach - approach @ tcp
             fy = open_w[n] / 2 + ft
-            d_f = box_distance(local, (-fw, -fy, -fl - travel), (fw, fy, 0.0))
-            d_h = box_distance(local, (-hd, -hw, -fl - hl - travel), (hd, hw, -fl))
-            out[n] = min(float(d_f.min()), float(d_h.min()))
+            gz_f = np.maximum(np.maximum(-fl - travel - lz, lz), 0.0)
+            d_f = np.maximum(lx - fw, 0.0) ** 2 + np.maximum(ly - fy, 0.0) ** 2 + gz_f ** 2
+            gz_h = np.maximum(np.maximum(-fl - hl - travel - lz, lz + fl), 0.0)
+            d_h = np.maximum(lx - hd, 0.0) ** 2 + np.maximum(ly - hw, 0.0) ** 2 + gz_h ** 2
+            out[n] = float(np.sqrt(min(d_f.min(), d_h.min())))
         return out

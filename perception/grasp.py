@@ -19,8 +19,9 @@ For one frame and its layer-1 results:
    measured surface depth (median of the object's depth around it) and moved into the base frame
    with that frame's ``T_base_camera``; width in metres = ``width_px * depth / fx``, clipped to
    the gripper's ``max_width``;
-7. other closing directions (``rotations``): GG-CNN offers, in practice, one closing direction
-   relative to its input image. When no candidate of the unrotated crop is clear, the crop is
+7. other closing directions (``rotations``): a GG-CNN can offer mostly one closing direction
+   relative to its input image (the weights shipped before 8e90db3 did). When no candidate of
+   the unrotated crop is clear, the crop is
    rotated by each of ``angles_deg``, GG-CNN predicts on it, and its maps are rotated back (the
    angles shifted by the rotation): every direction gets its own predicted quality, and the best
    clear candidate over all of them wins. The common case (a clear unrotated grasp) costs one

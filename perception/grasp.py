@@ -120,6 +120,7 @@ class GraspSelector:
         v = j["volume"]
         self.volume_check = self.jaw_check and bool(v["enabled"])
         self.min_clearance = float(v["min_clearance_m"])
+        self.preferred_clearance = max(float(v["preferred_clearance_m"]), self.min_clearance)
         down = v["approach_down_deg"]
         if down is None:
             from h2r_bt.config import load_config
@@ -222,22 +223,25 @@ class GraspSelector:
 
         evaluate(self.rotations[0])
         picked = None if self.rotate_always else self.pick(evaluated, check)
-        if len(self.rotations) > 1 and (picked is None or not picked[3]):
-            # Blocked (or rotations always on): other closing directions get their own
-            # prediction; the first map's candidates, already checked, are not checked again.
+        if len(self.rotations) > 1 and (picked is None or not picked[5]):
+            # Blocked -- no candidate clears the person by preferred_clearance_m -- (or rotations
+            # always on): other closing directions get their own prediction; the maps already
+            # searched are not searched again, their best clear candidate stays a fallback.
             rest = self.rotations[1:]
             last = self._last_rotation
+            fallback = picked if picked is not None and picked[3] else None
             if self.prefer_last and not self.rotate_always and last in rest:
-                # The direction that won on the previous frame first: a clear candidate there
-                # ends the search (two network passes, and the same direction frame to frame)
+                # The direction that won on the previous frame first: a preferred candidate
+                # there ends the search (two network passes, the same direction frame to frame)
                 evaluate(last)
-                picked = self.pick(evaluated, check, skip=(0,))
-                rest = [] if picked is not None and picked[3] else [r for r in rest if r != last]
+                picked = self.pick(evaluated, check, skip=(0,), fallback=fallback)
+                fallback = picked if picked is not None and picked[3] else None
+                rest = [] if picked is not None and picked[5] else [r for r in rest if r != last]
             for rotation in rest:
                 evaluate(rotation)
             if rest:
                 checked = () if self.rotate_always else tuple(range(len(evaluated) - len(rest)))
-                picked = self.pick(evaluated, check, skip=checked)
+                picked = self.pick(evaluated, check, skip=checked, fallback=fallback)
         self._last_rotation = (evaluated[picked[0]][0] if picked is not None and picked[3]
                                else None)
         rotation, maps, quality, _ = evaluated[picked[0]] if picked else evaluated[0]
@@ -247,7 +251,7 @@ class GraspSelector:
         if picked is None:
             return GraspResult(grasp=None, reason="no grasp away from people on the object",
                                **result)
-        _, r, c, clear, clearance = picked
+        _, r, c, clear, clearance = picked[:5]
         q = float(quality[r, c])
         row, col = r0 + r, c0 + c
         angle = float(maps.angle[r, c])
@@ -327,10 +331,15 @@ class GraspSelector:
         return (rows, cols, quality[rows, cols], maps.angle[rows, cols].astype(np.float64),
                 maps.width_px[rows, cols].astype(np.float64))
 
-    def pick(self, evaluated, check, skip: tuple = ()):
-        """(map index, row, col, clear, clearance_m): the best clear candidate over every map
-        evaluated so far (by predicted quality), or -- when none is clear -- the first map's
-        best with ``clear`` False; None without any candidate.
+    def pick(self, evaluated, check, skip: tuple = (), fallback=None):
+        """(map index, row, col, clear, clearance_m, preferred, quality) over every map evaluated
+        so far except ``skip`` (maps already searched), best predicted quality first:
+
+        - the first candidate whose gripper clears the person by ``preferred_clearance_m``
+          (``preferred`` True);
+        - else the best clear one (``min_clearance_m``) -- this search's or ``fallback`` (a
+          previous search's), whichever has the higher quality;
+        - else the first map's best with ``clear`` False; None without any candidate.
 
         A candidate is clear when :class:`Clearance` passes it: its finger pads in the image and
         the whole gripper in 3-D (``jaw_clearance``) keep off the person.
@@ -341,12 +350,13 @@ class GraspSelector:
             return None
         pool.sort(key=lambda t: (-t[0], t[1], t[2]))
         first = next(((i, n) for _, i, n in pool if i == 0), None)
-        if skip:  # these maps' candidates were found blocked already
+        if skip:  # these maps' candidates were searched already
             pool = [t for t in pool if t[1] not in skip]
         if not self.jaw_check and pool:
-            i, n = pool[0][1], pool[0][2]
+            q, i, n = pool[0]
             rows, cols = evaluated[i][3][:2]
-            return i, int(rows[n]), int(cols[n]), True, float("inf")
+            return i, int(rows[n]), int(cols[n]), True, float("inf"), True, float(q)
+        best = None  # the best clear candidate that is not preferred
         # The best candidate alone first (the common case: it is clear), then in batches.
         starts = [0, 1] + list(range(1 + self.volume_batch, len(pool), self.volume_batch))
         for k, start in enumerate(starts):  # pool may be empty (skip)
@@ -357,18 +367,26 @@ class GraspSelector:
             sel = [(evaluated[i][3], n) for _, i, n in batch]
             r, c, _, a, w = (np.array([cand[f][n] for cand, n in sel]) for f in range(5))
             ok, dist = check(r.astype(int), c.astype(int), a, w)
-            hit = np.flatnonzero(ok)
-            if hit.size:
-                _, i, n = batch[hit[0]]
-                return i, int(r[hit[0]]), int(c[hit[0]]), True, float(dist[hit[0]])
+            for h in np.flatnonzero(ok):
+                q, i, n = batch[h]
+                found = (i, int(r[h]), int(c[h]), True, float(dist[h]),
+                         bool(dist[h] >= self.preferred_clearance), float(q))
+                if found[5]:
+                    return found
+                if best is None:
+                    best = found
+        for candidate in sorted((b for b in (best, fallback) if b is not None),
+                                key=lambda b: -b[6]):
+            return candidate
         if first is None:  # the first map has no candidate; the tree's check decides on the best
             if not pool:
                 return None
-            i, n = pool[0][1], pool[0][2]
+            q, i, n = pool[0]
         else:
             i, n = first
+            q = evaluated[i][3][2][n]
         rows, cols = evaluated[i][3][:2]
-        return i, int(rows[n]), int(cols[n]), False, float("nan")
+        return i, int(rows[n]), int(cols[n]), False, float("nan"), False, float(q)
 
     def chords(self, mask: np.ndarray, rows, cols, angles):
         """(rows, cols, length_px) of the object's chord through each pixel along its closing

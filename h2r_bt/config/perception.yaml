@@ -117,6 +117,9 @@ grasp:
       enabled: true
       min_clearance_m: 0.02  # the trees ask 0.015 (SelectGrasp/TrackGrasp min_clearance) of the
                              # window mean and the fitted grasp: 5 mm to spare for both
+      preferred_clearance_m: 0.03  # the best candidate that clears this wins; other closing
+                             # directions (rotations) are tried when none of the first map does;
+                             # the best clear one (min_clearance_m) only when no map has one
       approach_down_deg: null  # pitch the approach to at most this far below the horizontal;
                                # null: executive.yaml grasp.max_approach_down_deg (the tree's)
       sweep_m: null          # swept back this far along the approach; null: to the camera

@@ -24,6 +24,7 @@ import sim_frames
 from painted import SKIN, scene
 
 ROT_OFF = "grasp.rotations.angles_deg=[0]"
+MIN_ONLY = "grasp.jaw_clearance.volume.preferred_clearance_m=0.0"  # any clear grasp is preferred
 
 
 class Scripted:
@@ -111,13 +112,13 @@ def test_blocked_frames_try_the_last_winning_direction_first():
     one and, clear again, ends the search (two passes instead of four, the same direction)."""
     frame = scene(obj_size=(0.09, 0.05), palm_behind_m=0.05)
     net = Scripted(angle=0.0)
-    pipe = pipeline(net)
+    pipe = pipeline(net, MIN_ONLY)
     first = pipe.process(frame).grasp
     assert net.calls == 4 and first.rotation_deg == 90.0
     second = pipe.process(replace(frame, seq=1, stamp=0.033)).grasp
     assert net.calls == 6 and second.rotation_deg == 90.0 and second.fingers_clear
     full = Scripted(angle=0.0)
-    pipe = pipeline(full, "grasp.rotations.prefer_last=false")
+    pipe = pipeline(full, "grasp.rotations.prefer_last=false", MIN_ONLY)
     pipe.process(frame)
     pipe.process(replace(frame, seq=1, stamp=0.033))
     assert full.calls == 8
@@ -126,12 +127,22 @@ def test_blocked_frames_try_the_last_winning_direction_first():
 def test_common_case_costs_one_network_pass():
     frame = scene(obj_size=(0.09, 0.05), palm_behind_m=0.05)
     net = Scripted(angle=np.pi / 2)  # vertical closing: clear without rotating
-    g = pipeline(net).process(frame).grasp
+    g = pipeline(net, MIN_ONLY).process(frame).grasp
     assert g is not None and g.fingers_clear and g.rotation_deg == 0.0
     assert net.calls == 1
     always = Scripted(angle=np.pi / 2)
-    pipeline(always, "grasp.rotations.when=always").process(frame)
+    pipeline(always, "grasp.rotations.when=always", MIN_ONLY).process(frame)
     assert always.calls == 4
+
+
+def test_a_grasp_short_of_the_preferred_clearance_makes_the_other_directions_count():
+    """Clear by min_clearance_m but not by preferred_clearance_m: the rotated maps are searched
+    too; with none better the clear unrotated grasp is kept (it is the fallback, not dropped)."""
+    frame = scene(obj_size=(0.09, 0.05), palm_behind_m=0.05)
+    net = Scripted(angle=np.pi / 2)
+    g = pipeline(net, "grasp.jaw_clearance.volume.preferred_clearance_m=0.5").process(frame).grasp
+    assert net.calls == 4
+    assert g is not None and g.fingers_clear and 0.02 <= g.clearance_m < 0.5
 
 
 def _with_blob(frame, up_m=0.07, in_front_m=0.05, obj_depth=0.45):

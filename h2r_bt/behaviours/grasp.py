@@ -67,9 +67,11 @@ class SelectGrasp(H2RBehaviour, OutcomeMixin):
     that from its mean over the window: the arm does not set off toward an object that is still
     being brought in.
     With ``fit_object`` the grasp is fitted to the object's measured extent between the fingers
-    in the newest frame (:func:`object_extent`): moved along the closing axis to its middle, and
-    its width raised until the gripper opens at least to the extent plus ``span_margin``, so
-    both fingers pass either side of it with the same room (GG-CNN's grasp pixel can sit off the
+    in the newest frame (:func:`object_extent`): its width is raised until the fingers, which sit
+    symmetrically about the TCP, pass either side of it with ``span_margin`` to spare; with
+    ``centre_on_object`` it is also moved along the closing axis to the extent's middle (off by
+    default: the move takes the fingers away from where perception checked them against the
+    person; on side-left with the 70 % GG-CNN weights it led to a contact) (GG-CNN's grasp pixel can sit off the
     middle, its width plus the gripper's width margin can be narrower than the object; the
     opening stays capped at the gripper's maximum).
     A mean grasp whose gripper volume (fingers, the gap between them, the hand, swept from the
@@ -90,6 +92,8 @@ class SelectGrasp(H2RBehaviour, OutcomeMixin):
         "fit_object": (bool, True, "centre the fingers on the object's measured extent "
                                    "between them and open at least that wide ..."),
         "span_margin": (float, 0.01, "... plus this (m, both sides together)"),
+        "centre_on_object": (bool, False, "also move the grasp to the middle of that extent "
+                                          "along the closing axis"),
         "timeout_s": (float, 30.0, "detection fail when no window is accepted in time (s)"),
         "max_age_s": (float, 0.2, "frames older than this do not count (s)"),
     }
@@ -170,6 +174,9 @@ class SelectGrasp(H2RBehaviour, OutcomeMixin):
         lo, hi = extent
         centre = (lo + hi) / 2
         need = (hi - lo) + self.params["span_margin"]
+        if not self.params["centre_on_object"]:
+            centre = 0.0
+            need = 2 * max(abs(lo), abs(hi)) + self.params["span_margin"]  # symmetric about the TCP
         fitted = replace(grasp, position=np.asarray(grasp.position) + centre * T_grasp[:3, 1],
                          width=float(grasp.width) + max(0.0, need - opening))
         _, opened = self.motion.grasp_to_tcp(fitted, state)

@@ -540,7 +540,8 @@ def test_select_grasp_centres_the_fingers_on_the_object_and_opens_for_it():
         return T, grasp.width
 
     rig.motion.grasp_to_tcp = grasp_to_tcp
-    tree = tree_of(rig, SelectGrasp("select", ctx=rig.ctx, span_margin=0.01))
+    tree = tree_of(rig, SelectGrasp("select", ctx=rig.ctx, span_margin=0.01,
+                                    centre_on_object=True))
     frame = make_frame(0, 0.0, 0.45)
     half_px = int(round(0.01 * frame.K[0, 0] / 0.45))
     cu = int(frame.K[0, 2])
@@ -558,6 +559,39 @@ def test_select_grasp_centres_the_fingers_on_the_object_and_opens_for_it():
     grasp = bb(keys.GRASP)
     assert grasp.position[1] == pytest.approx(0.0, abs=0.001)
     assert grasp.width == pytest.approx(0.03, abs=0.002)  # this fake opens to the width
+
+
+def test_select_grasp_opens_the_fingers_for_the_object_about_the_tcp_by_default():
+    # GG-CNN's grasp sits 5 mm off the middle of a 2 cm face and asks for 1 cm: the grasp stays,
+    # the fingers open to twice the far side's 1.5 cm + span_margin
+    rig = make_rig()
+
+    def grasp_to_tcp(grasp, state):  # the TCP convention: y = the closing axis (R's x)
+        close, approach = grasp.R[:, 0], grasp.R[:, 2]
+        T = np.eye(4)
+        T[:3, :3] = np.column_stack([np.cross(close, approach), close, approach])
+        T[:3, 3] = grasp.position
+        return T, grasp.width
+
+    rig.motion.grasp_to_tcp = grasp_to_tcp
+    tree = tree_of(rig, SelectGrasp("select", ctx=rig.ctx, span_margin=0.01))
+    frame = make_frame(0, 0.0, 0.45)
+    half_px = int(round(0.01 * frame.K[0, 0] / 0.45))
+    cu = int(frame.K[0, 2])
+    mask = np.zeros(frame.depth.shape, bool)
+    mask[:, cu - half_px:cu + half_px + 1] = True
+    for i in range(5):
+        g = make_grasp([0.45, 0.005, 0.3], seq=i, stamp=rig.clock.now(), width=0.01)
+        f = make_frame(i, rig.clock.now(), 0.45)
+        rig.perception.view = PerceptionView(seq=i, stamp=f.stamp, frame=f, grasp=g,
+                                             object_mask=mask,
+                                             object_centroid=np.array([0.45, 0.0, 0.3]))
+        tree.tick()
+        rig.step()
+    assert tree.root.status == Status.SUCCESS
+    grasp = bb(keys.GRASP)
+    assert grasp.position[1] == pytest.approx(0.005, abs=1e-9)
+    assert grasp.width == pytest.approx(0.04, abs=0.002)  # this fake opens to the width
 
 
 def test_select_grasp_refuses_a_grasp_next_to_a_person():

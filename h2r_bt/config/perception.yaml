@@ -143,7 +143,7 @@ grasp:
   surface_window: 2          # px half-window: grasp depth = median of object depth around the pixel
   weights: null              # GG-CNN weights file (null: the shipped ones, see ggcnn.yaml)
   backend: fastest           # GG-CNN backend: fastest (timed here) | auto | onnxruntime | opencv | torch
-  fastest_candidates: [onnxruntime, opencv, torch_cl, torch]   # tried by 'fastest' (each must match torch)
+  fastest_candidates: [onnxruntime_sp, onnxruntime, opencv_sp, torch_cl]   # tried by 'fastest' (each must match torch)
   fastest_trials: 5          # timed predictions per backend
   threads: 2                 # GG-CNN intra-op threads (with overlap_layers false nothing else runs then)
 

@@ -152,13 +152,17 @@ def human_clearance(view, T_grasp: np.ndarray, open_width: float, T_base_ee: np.
 
 
 def gripper_volume(ctx) -> dict:
-    """The gripper's size for the clearance checks (executive.yaml ``gripper_volume``) and
-    ``grown_m``, perception's human-mask growth (perception.yaml segmentation margins)."""
+    """The gripper's size for the clearance checks (robot.yaml ``gripper.geometry``, the one
+    place perception's grasp layer reads it from too), executive.yaml ``gripper_volume`` (how
+    much of the masks' growth to take back) and ``grown_m``, perception's human-mask growth
+    (perception.yaml segmentation margins)."""
     from h2r_bt.config import load_config
 
     cfg = ctx.config.get("executive") if ctx is not None else None
     pcfg = ctx.config.get("perception") if ctx is not None else None
-    volume = dict((cfg or load_config("executive"))["gripper_volume"])
+    rcfg = ctx.config.get("robot") if ctx is not None else None
+    volume = dict((rcfg or load_config("robot"))["gripper"]["geometry"])
+    volume.update((cfg or load_config("executive"))["gripper_volume"])
     seg = (pcfg or load_config("perception"))["segmentation"]
     volume["grown_m"] = max(float(seg["hand"].get("margin_m", 0.0)),
                             float(seg["body"].get("margin_m", 0.0)))
@@ -172,7 +176,7 @@ class MonitorHumanProximity(H2RBehaviour, OutcomeMixin):
     The volume that must stay free of people (:func:`human_clearance`): the two fingers with
     the gap between them (where a finger would be pinched) and the hand body behind them, at the
     grasp and swept back along the approach axis to where the TCP is now (sizes in
-    executive.yaml ``gripper_volume``). The attempt aborts when a human point is within
+    robot.yaml ``gripper.geometry``). The attempt aborts when a human point is within
     ``margin`` m of it, or when the closest one came ``approach_margin`` m nearer than on the
     approach's first frame (a hand moving in). Pixels without depth (the blind zone in the last
     centimetres) are not placed; the slow zone is there so the person can react.

@@ -21,18 +21,12 @@ grasp:
   max_approach_down_deg: 35.0
 perception_overrides: []     # applied to perception.yaml for every run, before --set perception.*
                              # (e.g. [grasp.human_dilate_iterations=12]); perception's grasp
-                             # layer keeps the finger pads clear of people itself (jaw_clearance)
+                             # layer keeps the whole gripper clear of people itself (clearance)
 gripper_volume:
-  # The Franka hand as boxes for the human-clearance checks (MonitorHumanProximity, SelectGrasp,
-  # TrackGrasp): two fingers with the gap between them, and the hand body behind them (m). The
-  # checks take perception's image-space growth of the human masks back (it would put phantom
+  # The human-clearance checks (MonitorHumanProximity, SelectGrasp, TrackGrasp) use the Franka
+  # hand's boxes from robot.yaml gripper.geometry (fingers, the gap between them, the hand body).
+  # They take perception's image-space growth of the human masks back first (it would put phantom
   # human points on the object where the fingers go) and apply the trees' metric margins in 3-D.
-  finger_width: 0.022        # pad width, across the closing axis
-  finger_thickness: 0.012    # along the closing axis, outside the opening
-  finger_length: 0.054       # along the approach axis, back from the TCP
-  hand_width: 0.204          # along the closing axis
-  hand_depth: 0.064          # across the closing axis
-  hand_length: 0.06          # along the approach axis, behind the fingers
   ungrow_extra_px: 2         # take back perception's growth plus this (edge bleed onto objects)
 time_limit_s: null           # s of sim time; null: the scenario's time_limit
 # --set prefixes understood by `h2r run` (anything else is a scenario field, e.g. object=tuna):

@@ -58,6 +58,13 @@ data:
   bumps: [0, 4]                   # flat ellipsoid bumps on the background (non-flat tables)
   bump_height: [0.003, 0.02]      # m
   clutter: [0, 3]                 # distractor objects near the crop edges
+  # Clutter gets grasp labels too (a good grasp on a graspable distractor is a grasp) when it is
+  # mostly visible: at least clutter_min_visible of its grasp centres (spread over its top) in the
+  # frame and visible on it (mostly cut off by the crop edge or under the slab: none). Same
+  # gripper rules as the object, and each rectangle's jaw tips >= clutter_border_px inside the frame.
+  clutter_labels: true
+  clutter_border_px: 2
+  clutter_min_visible: 0.6
   imaginary_plane_probability: 0.3  # apply the paper's plane clipping (d_obj + 0.08, -0.16)
   # D435-like depth noise and holes
   noise_sigma_base: 0.0006        # m

@@ -270,6 +270,43 @@ def dumbbell(rng, L, wmax, step, na):
     return s
 
 
+def primitive(typ: str, size, rest_quat, step: float, na: int) -> ShapeSample:
+    """One clutter primitive with its antipodal grasps, in a frame centred on the geom.
+
+    ``size`` is the MuJoCo size, ``rest_quat`` the tilt before the yaw: identity or
+    :func:`_quat_y90` (a lying cylinder/capsule, a box/ellipsoid on its side). Points are on the
+    top surface relative to the geom centre, with the same rules as the families: across the short
+    side along a box/ellipsoid/lying cylinder or capsule, across the ends where they fit, and at
+    ``na`` angles on the top of a sphere or a standing cylinder/capsule.
+    """
+    s = ShapeSample("clutter", [Part(typ, tuple(size), (0.0, 0.0, 0.0), tuple(rest_quat))])
+    lying = abs(rest_quat[0] - 1.0) > 1e-9
+    a, b, c = (float(v) for v in size)
+    if typ == SPHERE:
+        _round(s, (0, 0, a), 2 * a, na)
+    elif typ in (CYLINDER, CAPSULE) and not lying:
+        _round(s, (0, 0, b + (a if typ == CAPSULE else 0.0)), 2 * a, na)
+    elif typ in (CYLINDER, CAPSULE):  # lying along x: radius a, half-length b
+        inset = min(a, b / 2) if typ == CYLINDER else 0.0
+        _line(s, -b + inset, b - inset, 0.0, a, 2 * a, step)
+        if typ == CYLINDER:
+            s.grasp((0, 0, a), (1, 0, 0), 2 * b)
+    else:  # box or ellipsoid, half-extents along x, y, z after the rest tilt
+        ex, ey, ez = (c, b, a) if lying else (a, b, c)
+        if typ == BOX:
+            _line(s, -ex + min(ey, ex / 2), ex - min(ey, ex / 2), 0.0, ez, 2 * ey, step)
+            _line(s, -ey + min(ex, ey / 2), ey - min(ex, ey / 2), 0.0, ez, 2 * ex, step,
+                  closing=(1, 0, 0), along=(0, 1, 0))
+        else:
+            def chord(t, e):
+                return math.sqrt(max(0.0, 1 - (t / e) ** 2))
+
+            _line(s, -0.45 * ex, 0.45 * ex, 0.0, lambda t: ez * chord(t, ex), lambda t: 2 * ey * chord(t, ex), step)
+            _line(s, -0.45 * ey, 0.45 * ey, 0.0, lambda t: ez * chord(t, ey), lambda t: 2 * ex * chord(t, ey), step,
+                  closing=(1, 0, 0), along=(0, 1, 0))
+    return s
+
+
 FAMILIES = {f.__name__: f for f in (box, cylinder, sphere, ellipsoid, capsule, banana, bottle, can,
                                      fruit, pear, hammer, dumbbell)}
 

@@ -7,7 +7,8 @@ noise (z²-growing, correlated), quantisation and holes (stereo shadows at edges
 speckle); then either the paper's imaginary-plane clipping (holes become the plane) or
 inpainting, i.e. what the grasp worker feeds GG-CNN. Labels are grasp rectangles
 ``(row, col, angle, width_px)`` from the object's geometry, kept only where the grasp centre is
-visible and the opening fits the gripper and GG-CNN's 150 px width range.
+visible and the opening fits the gripper and GG-CNN's 150 px width range; clutter objects that
+are mostly visible get labels by the same rules (a grasp on them is a grasp, not a miss).
 
 A split is stored as one ``.npz``: ``depth`` (N,S,S) float16 relative to each image's mean,
 ``mean`` (N,), ``family`` (N,), ``rects`` (M,4) float32 and ``offsets`` (N+1,).
@@ -19,7 +20,7 @@ import hashlib
 import json
 import math
 import multiprocessing as mp
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import cv2
@@ -28,7 +29,11 @@ import numpy as np
 from perception.ggcnn import shapes
 from perception.ggcnn.grasp import Grasp
 
-GENERATOR_VERSION = 2  # 2: object orientations rendered (scene geom_sameframe fix)
+GENERATOR_VERSION = 3  # 2: object orientations rendered (scene geom_sameframe fix); 3: clutter labelled
+# The random stream of a sample is seeded with SCENE_VERSION, not GENERATOR_VERSION: version 3
+# only added labels, so every seed still renders the same scene as in version 2 (old and new
+# weights and labels are compared on the same images). Bump it when the scenes change.
+SCENE_VERSION = 2
 
 
 @dataclass
@@ -37,9 +42,15 @@ class Sample:
     depth: np.ndarray          # float32 metres, S x S, as fed to GG-CNN (holes handled)
     clean: np.ndarray          # float32 metres, noiseless render
     object_mask: np.ndarray    # bool, pixels of the object
-    grasps: list               # [Grasp] ground-truth rectangles
+    grasps: list               # [Grasp] ground-truth rectangles of the object
     focal_px: float
     distance: float
+    clutter_grasps: list = field(default_factory=list)   # [Grasp] on mostly visible clutter objects
+
+    @property
+    def all_grasps(self) -> list:
+        """Every ground-truth rectangle of the image (what a split stores): object, then clutter."""
+        return self.grasps + self.clutter_grasps
 
 
 def _u(rng, lo, hi):
@@ -76,7 +87,7 @@ class Generator:
         self.scene = SynthScene(self.size)
 
     def sample(self, seed: int, index: int, family: str) -> Sample:
-        rng = np.random.default_rng([int(seed), int(index), GENERATOR_VERSION])
+        rng = np.random.default_rng([int(seed), int(index), SCENE_VERSION])
         for _ in range(30):
             s = self._try(rng, family)
             if s is not None:
@@ -133,6 +144,7 @@ class Generator:
             ctr = np.array([(edge + hx) * math.cos(ang), (edge + hx) * math.sin(ang), 0.0])
             tilt_q = (math.cos(0.5 * _u(rng, -0.3, 0.3)), 0.0, math.sin(0.5 * _u(rng, -0.3, 0.3)), 0.0)
             sc.set_geom(sc.ids["slab"][0], "box", (hx, hy, hz), ctr, _qmul(_quat_yaw(ang), tilt_q))
+        clutter = []  # (geom id, primitive with grasps, yaw rotation, centre)
         for gid in sc.ids["clut"][: int(rng.integers(c["clutter"][0], c["clutter"][1] + 1))]:
             typ = str(rng.choice(["box", "sphere", "capsule", "cylinder", "ellipsoid"]))
             sz = (_u(rng, 0.01, 0.05), _u(rng, 0.01, 0.05), _u(rng, 0.01, 0.04))
@@ -140,8 +152,10 @@ class Generator:
             dist = max(_u(rng, 110, 200) * d / f, radius + max(sz) * 2 + 0.01)
             z = sz[2] if typ in ("box", "ellipsoid") else sz[0]
             rq = (1.0, 0.0, 0.0, 0.0) if rng.random() < 0.5 else shapes._quat_y90()
-            sc.set_geom(gid, typ, sz, (target[0] + dist * math.cos(ang), target[1] + dist * math.sin(ang), z),
-                        _qmul(_quat_yaw(_u(rng, 0, 6.3)), rq))
+            cyaw = _u(rng, 0, 6.3)
+            ctr = np.array([target[0] + dist * math.cos(ang), target[1] + dist * math.sin(ang), z])
+            sc.set_geom(gid, typ, sz, ctr, _qmul(_quat_yaw(cyaw), rq))
+            clutter.append((gid, shapes.primitive(typ, sz, rq, step, int(c["round_angles"])), _rot_z(cyaw), ctr))
 
         clean, seg = sc.render()
         obj_geoms = np.array(obj_ids)
@@ -151,8 +165,37 @@ class Generator:
         grasps = self._labels(shape, Rz, t, cam, R_opt, f, margin, clean, mask)
         if not grasps:
             return None
+        on_clutter = []
+        if c["clutter_labels"]:
+            for gid, prim, Rc, ctr in clutter:
+                on_clutter += self._clutter_labels(prim, Rc, ctr, cam, R_opt, f, margin, clean, seg == gid)
         depth = self._sensor(rng, clean, mask, shape.dark, seg)
-        return Sample(family, depth, clean, mask, grasps, f, d)
+        return Sample(family, depth, clean, mask, grasps, f, d, on_clutter)
+
+    def _clutter_labels(self, prim, Rc, ctr, cam, R_opt, f, margin, clean, cmask):
+        """Labels of one clutter object, only when it is mostly visible.
+
+        At least ``clutter_min_visible`` of its grasp centres (spread over its top) must be in the
+        frame and visible on it: one mostly cut off by the crop edge, or under the slab, gets none.
+        Then the main object's rules (:meth:`_labels`), and each rectangle's jaw tips must lie at
+        least ``clutter_border_px`` inside the frame (no grasp reaching out of the image).
+        """
+        if cmask.sum() < 20 or not prim.points:
+            return []
+        S, seen = self.size, 0
+        for p in prim.points:
+            rc, z = self._project(Rc @ p + ctr, cam, R_opt, f)
+            ri, ci = int(round(rc[0])), int(round(rc[1]))
+            if 0 <= ri < S and 0 <= ci < S and cmask[ri, ci] and abs(clean[ri, ci] - z) <= 0.01:
+                seen += 1
+        if seen < float(self.cfg["clutter_min_visible"]) * len(prim.points):
+            return []
+        b, out = float(self.cfg["clutter_border_px"]), []
+        for g in self._labels(prim, Rc, ctr, cam, R_opt, f, margin, clean, cmask):
+            dr, dc = -math.sin(g.angle) * g.width_px / 2, math.cos(g.angle) * g.width_px / 2
+            if all(b <= g.row + k * dr <= S - 1 - b and b <= g.col + k * dc <= S - 1 - b for k in (-1, 1)):
+                out.append(g)
+        return out
 
     def _project(self, pw, cam, R_opt, f):
         pc = R_opt.T @ (pw - cam)
@@ -160,6 +203,8 @@ class Generator:
         return np.array([f * pc[1] / pc[2] + S / 2 - 0.5, f * pc[0] / pc[2] + S / 2 - 0.5]), pc[2]
 
     def _labels(self, shape, Rz, t, cam, R_opt, f, margin, clean, mask):
+        """Grasp rectangles of ``shape`` posed by ``Rz``, ``t``: centre visible on ``mask`` at the
+        computed depth, opening (width + 2 margins) within the 7 cm gripper and 3-150 px."""
         S, out = self.size, []
         gmax = 0.07
         for p, cl, w in zip(shape.points, shape.closings, shape.widths):
@@ -240,7 +285,7 @@ def _init(cfg):
 def _job(args):
     seed, index, family = args
     s = _WORKER.sample(seed, index, family)
-    rects = np.array([[g.row, g.col, g.angle, g.width_px] for g in s.grasps], np.float32)
+    rects = np.array([[g.row, g.col, g.angle, g.width_px] for g in s.all_grasps], np.float32)
     m = float(s.depth.mean())
     return index, (s.depth - m).astype(np.float16), m, s.family, rects
 

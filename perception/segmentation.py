@@ -13,7 +13,7 @@
 - :class:`LayerBodySegmenter` (the person behind and around the object): the depth layer
   behind the handover area (from ``seed_behind_m`` behind the nearest things — the object and
   the hand — within ``seed_min_depth``..``seed_start_max``, up to ``seed_max_depth``: torso,
-  head, far arm) is person; a colour histogram (fine chroma, coarse luma) learned from that layer, in this very
+  head, far arm; not parts lying wholly on the desk: clutter) is person; a colour histogram (fine chroma, coarse luma) learned from that layer, in this very
   frame, finds the same clothing and skin nearer to the camera (the arm, the sleeve, the hand) where it connects to the
   layer in the image. No fixed colours, so it is independent of the skin model.
 - :class:`OnnxSegmenter`: a user-trained network (RefineNet/PSPNet-like) exported to ONNX.
@@ -67,6 +67,22 @@ class Desk:
         out = ((np.abs(z - self.z) <= m) & (x >= self.x[0] - m) & (x <= self.x[1] + m)
                & (y >= self.y[0] - m) & (y <= self.y[1] + m))
         return out | floor
+
+    def resting(self, depth: np.ndarray, K: np.ndarray, T_base_camera: np.ndarray,
+                step: int, height: float) -> np.ndarray:
+        """Points over the desk's footprint (with ``margin``) at most ``height`` above its top:
+        things lying on the desk (clutter), never the standing person's body."""
+        h, w = depth.shape
+        fx, fy, cx, cy = K[0, 0], K[1, 1], K[0, 2], K[1, 2]
+        u = ((np.arange(w, dtype=np.float32) * step - cx) / fx)[None, :]
+        v = ((np.arange(h, dtype=np.float32) * step - cy) / fy)[:, None]
+        T = np.asarray(T_base_camera, np.float32)
+        m = self.margin
+        z = depth * (T[2, 0] * u + T[2, 1] * v + T[2, 2]) + T[2, 3]
+        x = depth * (T[0, 0] * u + T[0, 1] * v + T[0, 2]) + T[0, 3]
+        y = depth * (T[1, 0] * u + T[1, 1] * v + T[1, 2]) + T[1, 3]
+        return ((z <= self.z + height) & (x >= self.x[0] - m) & (x <= self.x[1] + m)
+                & (y >= self.y[0] - m) & (y <= self.y[1] + m) & (depth > 0))
 
 
 def _finish(mask: np.ndarray, depth_sub: np.ndarray, frame: Frame, step: int,
@@ -189,6 +205,8 @@ class LayerBodySegmenter:
         self.near_pct = float(cfg["near_percentile"])
         self.seed_max = float(cfg["seed_max_depth"])
         self.seed_area = float(cfg["seed_min_area_m2"])
+        self.desk_clear = float(cfg["seed_desk_clear_m"])
+        self.desk_share = float(cfg["seed_desk_share"])
         self.bins = int(cfg["chroma_bins"])
         self.luma_bins = int(cfg["luma_bins"])
         self.min_share = float(cfg["min_colour_share"])
@@ -219,6 +237,13 @@ class LayerBodySegmenter:
             area_m2 = counts * (sums / np.maximum(counts, 1) / fx) ** 2
             keep = area_m2 >= self.seed_area
             keep[0] = False
+            # A part that lies (almost) wholly on the desk is clutter at the person's depth, not
+            # the person: learning its colours would make a held object of that colour "person"
+            # wherever it touches the hand (a white can beside the held tuna can: the whole can).
+            if self.desk_clear > 0:
+                resting = self.desk.resting(depth, frame.K, frame.T_base_camera, s, self.desk_clear)
+                on_desk = np.bincount(flat, weights=resting.ravel(), minlength=n)
+                keep &= on_desk < self.desk_share * counts
             seeds = keep[labels]
         else:
             seeds = layer

@@ -70,6 +70,8 @@ segmentation:
     seed_start_max: 0.62     # m, ... nor farther (nothing in front: the nearest thing is the person)
     seed_max_depth: 1.5      # m, ... and ends here (regions of at least seed_min_area_m2)
     seed_min_area_m2: 0.001  # about 3 x 3 cm (specks of other things are not a person)
+    seed_desk_clear_m: 0.15  # m, layer points over the desk at most this above its top lie on it;
+    seed_desk_share: 0.9     #    a layer part with this share of such points is clutter, no seed
     chroma_bins: 32          # colour histogram of the layer: Cr/Cb bins per axis ...
     luma_bins: 4             # ... and coarse luma bins (shading changes luma, not the thing)
     min_colour_share: 0.002  # a nearer pixel is person-coloured when its bin holds this share

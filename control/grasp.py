@@ -119,3 +119,32 @@ def grasp_target(spec: GraspSpec, T_base_ee: np.ndarray, q: np.ndarray, limits: 
     T_grasp = make_pose(R, pos)
     T_pre = make_pose(R, pos - p.pregrasp_distance * z)
     return GraspTarget(T_grasp, T_pre, opening_width(spec.width, p), float(turn), flipped)
+
+
+def pitch_approach(approach: np.ndarray, closing: np.ndarray, max_down: float) -> np.ndarray:
+    """Turn the approach axis about the closing axis until it points at most ``max_down`` rad
+    below the horizontal (no change when it already does, or when the closing axis is vertical).
+
+    Turning about the closing axis keeps the finger pads on the same two faces of the object, so
+    the grasp stays the grasp; only the hand comes in flatter, under a hand that holds the object
+    from above instead of through it. The tree's motion (``h2r_bt.behaviours.motion_adapter``,
+    executive.yaml ``grasp.max_approach_down_deg``) and perception's gripper clearance check
+    (``perception.grasp``) both use this one function, so the check sees the approach the arm takes.
+    """
+    a = np.asarray(approach, dtype=float)
+    c = np.asarray(closing, dtype=float)
+    c = c - np.dot(c, a) * a
+    c /= np.linalg.norm(c)
+    if -a[2] <= np.sin(max_down):
+        return a
+    p = np.cross(c, a)  # a turned by +90 deg about c
+    # a(theta) = a cos(theta) + p sin(theta); want a_z(theta) = -sin(max_down): R cos(theta - phi)
+    A, B, t = float(a[2]), float(p[2]), -float(np.sin(max_down))
+    R = float(np.hypot(A, B))
+    if R < 1e-9 or abs(t) > R:  # the closing axis is (nearly) vertical: pitching cannot help
+        return a
+    phi = float(np.arctan2(B, A))
+    thetas = [phi + np.arccos(t / R), phi - np.arccos(t / R)]
+    theta = min(((th + np.pi) % (2 * np.pi) - np.pi for th in thetas), key=abs)
+    out = a * np.cos(theta) + p * np.sin(theta)
+    return out / np.linalg.norm(out)

@@ -36,6 +36,7 @@ import cv2
 import numpy as np
 
 from perception.ggcnn import GraspMaps
+from control.grasp import pitch_approach
 from perception.imaging import deproject, dilate, to_base
 from perception.target import TargetSelector
 from perception.types import Grasp, GraspResult, frozen
@@ -47,30 +48,6 @@ GEOMETRY_KEYS = ("finger_width", "finger_thickness", "finger_length", "hand_widt
 def wrap_angle(a):
     """Grasp angles are symmetric under a half turn: map into [-pi/2, pi/2)."""
     return (np.asarray(a) + np.pi / 2) % np.pi - np.pi / 2
-
-
-def pitch_approach(approach: np.ndarray, closing: np.ndarray, max_down: float) -> np.ndarray:
-    """The approach axis turned about the closing axis until it points at most ``max_down`` rad
-    below the horizontal (base z up); unchanged when it already does or the closing axis is
-    (nearly) vertical. The tree turns GG-CNN's camera-ray approach the same way
-    (``h2r_bt.behaviours.motion_adapter.pitch_approach``, executive.yaml
-    ``grasp.max_approach_down_deg``): the check here must see the approach the arm will take."""
-    a = np.asarray(approach, float)
-    c = np.asarray(closing, float)
-    c = c - np.dot(c, a) * a
-    c /= np.linalg.norm(c)
-    if -a[2] <= np.sin(max_down):
-        return a
-    p = np.cross(c, a)
-    A, B, t = float(a[2]), float(p[2]), -float(np.sin(max_down))
-    R = float(np.hypot(A, B))
-    if R < 1e-9 or abs(t) > R:
-        return a
-    phi = float(np.arctan2(B, A))
-    thetas = [phi + np.arccos(t / R), phi - np.arccos(t / R)]
-    theta = min(((th + np.pi) % (2 * np.pi) - np.pi for th in thetas), key=abs)
-    out = a * np.cos(theta) + p * np.sin(theta)
-    return out / np.linalg.norm(out)
 
 
 class GraspSelector:

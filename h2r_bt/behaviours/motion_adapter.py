@@ -13,7 +13,7 @@ from typing import Optional
 
 import numpy as np
 
-from control.grasp import GraspParams, GraspSpec, grasp_target
+from control.grasp import GraspParams, GraspSpec, grasp_target, pitch_approach
 from control.gripper import GraspState, GripperParams, grasp_status
 from control.joint_move import JointMoveParams, joint_move_step
 from control.joint_move import plan_joint_move as _plan
@@ -44,33 +44,6 @@ class _JointMove:
         err = float(np.max(np.abs(self.plan.q1 - state.q)))
         return err <= self.params.tolerance and \
             float(np.max(np.abs(state.dq))) <= self.params.settle_speed
-
-
-def pitch_approach(approach: np.ndarray, closing: np.ndarray, max_down: float) -> np.ndarray:
-    """Turn the approach axis about the closing axis until it points at most ``max_down`` rad
-    below the horizontal (no change when it already does, or when the closing axis is vertical).
-
-    Turning about the closing axis keeps the finger pads on the same two faces of the object, so
-    the grasp stays the grasp; only the hand comes in flatter, under a hand that holds the object
-    from above instead of through it.
-    """
-    a = np.asarray(approach, dtype=float)
-    c = np.asarray(closing, dtype=float)
-    c = c - np.dot(c, a) * a
-    c /= np.linalg.norm(c)
-    if -a[2] <= np.sin(max_down):
-        return a
-    p = np.cross(c, a)  # a turned by +90 deg about c
-    # a(theta) = a cos(theta) + p sin(theta); want a_z(theta) = -sin(max_down): R cos(theta - phi)
-    A, B, t = float(a[2]), float(p[2]), -float(np.sin(max_down))
-    R = float(np.hypot(A, B))
-    if R < 1e-9 or abs(t) > R:  # the closing axis is (nearly) vertical: pitching cannot help
-        return a
-    phi = float(np.arctan2(B, A))
-    thetas = [phi + np.arccos(t / R), phi - np.arccos(t / R)]
-    theta = min(((th + np.pi) % (2 * np.pi) - np.pi for th in thetas), key=abs)
-    out = a * np.cos(theta) + p * np.sin(theta)
-    return out / np.linalg.norm(out)
 
 
 class ControlMotion:

@@ -178,16 +178,25 @@ def test_gripper_geometry_comes_from_robot_yaml():
     assert not {"finger_width_m", "finger_thickness_m"} & set(pcfg)  # one place only
 
 
-def test_approach_pitch_matches_the_trees():
-    from h2r_bt.behaviours.motion_adapter import pitch_approach as tree_pitch
+def test_approach_pitch_is_the_trees():
+    """Perception's clearance check pitches the approach with the tree's own function (one
+    implementation, control.grasp) and the tree's limit; the pitched axis points at most that far
+    below the horizontal, stays a unit vector and keeps the closing axis perpendicular."""
+    from h2r_bt.behaviours import motion_adapter
 
+    assert pitch_approach is motion_adapter.pitch_approach
+    max_down = np.radians(35)
     rng = np.random.default_rng(1)
     for _ in range(20):
         a = rng.normal(size=3)
         a /= np.linalg.norm(a)
         c = np.cross(a, rng.normal(size=3))
         c /= np.linalg.norm(c)
-        assert np.allclose(pitch_approach(a, c, np.radians(35)), tree_pitch(a, c, np.radians(35)))
+        out = pitch_approach(a, c, max_down)
+        assert np.linalg.norm(out) == pytest.approx(1.0)
+        assert abs(float(np.dot(out, c))) < 1e-9
+        if abs(c[2]) < 0.5:  # pitching about a near-vertical closing axis cannot lower it
+            assert -out[2] <= np.sin(max_down) + 1e-9
     sel = _selector(Scripted(), ())
     assert sel.max_down == pytest.approx(
         np.radians(load_config("executive")["grasp"]["max_approach_down_deg"]))

@@ -77,6 +77,9 @@ class SelectGrasp(H2RBehaviour, OutcomeMixin):
     A mean grasp whose gripper volume (fingers, the gap between them, the hand, swept from the
     TCP) comes within ``min_clearance`` m of a human point in the newest frame is not taken
     either (the same check as MonitorHumanProximity; negative: off).
+    An object whose measured extent plus ``span_margin`` is wider than the gripper opens is not
+    grasped: the window is rejected, and after ``max_too_wide`` such windows in a row the node
+    fails with ``grasp_fail`` (wide-object: a capped opening stubbed a finger on the box).
     Fails with ``detection_fail`` when no window is accepted within ``timeout_s``.
     """
 
@@ -94,6 +97,8 @@ class SelectGrasp(H2RBehaviour, OutcomeMixin):
         "span_margin": (float, 0.01, "... plus this (m, both sides together)"),
         "centre_on_object": (bool, False, "also move the grasp to the middle of that extent "
                                           "along the closing axis"),
+        "max_too_wide": (int, 3, "grasp fail after this many windows in a row whose object "
+                                 "is wider than the gripper opens"),
         "timeout_s": (float, 30.0, "detection fail when no window is accepted in time (s)"),
         "max_age_s": (float, 0.2, "frames older than this do not count (s)"),
     }
@@ -108,6 +113,7 @@ class SelectGrasp(H2RBehaviour, OutcomeMixin):
         self.centroids: list = []
         self.last_seq = None
         self.rejected = 0
+        self.too_wide = 0
 
     def update(self) -> Status:
         p = self.params
@@ -130,7 +136,11 @@ class SelectGrasp(H2RBehaviour, OutcomeMixin):
                 self.window = []
                 self.centroids = []
                 if result.grasp is not None and p["fit_object"]:
-                    result = self.fit_object(result, view)
+                    result, wide = self.fit_object(result, view)
+                    self.too_wide = self.too_wide + 1 if wide else 0
+                    if self.too_wide >= p["max_too_wide"]:
+                        self.set_outcome("grasp_fail", result.reason)
+                        return Status.FAILURE
                 if result.grasp is not None and p["min_clearance"] >= 0 \
                         and view.human_mask is not None:
                     state = self.state()
@@ -161,8 +171,9 @@ class SelectGrasp(H2RBehaviour, OutcomeMixin):
         return self.say(f"window {len(self.window)}/{p['window']}, {self.rejected} rejected")
 
     def fit_object(self, result, view):
-        """``result`` with its grasp centred on the object's extent between the fingers
-        (:func:`object_extent`) and wide enough for it plus ``span_margin``."""
+        """(``result`` with its grasp fitted to the object's extent between the fingers
+        (:func:`object_extent`), wide enough for it plus ``span_margin``; too_wide): without a
+        grasp and True when that is more than the gripper opens."""
         from dataclasses import replace
 
         grasp = result.grasp
@@ -170,7 +181,7 @@ class SelectGrasp(H2RBehaviour, OutcomeMixin):
         T_grasp, opening = self.motion.grasp_to_tcp(grasp, state)
         extent = object_extent(view, T_grasp, self.volume)
         if extent is None:
-            return result
+            return result, False
         lo, hi = extent
         centre = (lo + hi) / 2
         need = (hi - lo) + self.params["span_margin"]
@@ -180,10 +191,15 @@ class SelectGrasp(H2RBehaviour, OutcomeMixin):
         fitted = replace(grasp, position=np.asarray(grasp.position) + centre * T_grasp[:3, 1],
                          width=float(grasp.width) + max(0.0, need - opening))
         _, opened = self.motion.grasp_to_tcp(fitted, state)
+        span = (hi - lo) + self.params["span_margin"]
+        if span > opened + 1e-6:  # even centred the fingers would land on it
+            return replace(result, grasp=None,
+                           reason=f"object {(hi - lo) * 1000:.0f} mm wide between the fingers, "
+                                  f"more than the gripper's {opened * 1000:.0f} mm opening"), True
         self.timeline.add(self.now(), "grasp_fitted", shift=round(centre, 4),
                           width=round(float(grasp.width), 4), span=round(hi - lo, 4),
                           opening=round(float(opened), 4))
-        return replace(result, grasp=fitted)
+        return replace(result, grasp=fitted), False
 
 
 @register_behaviour("TrackGrasp")

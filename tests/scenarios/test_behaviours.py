@@ -609,3 +609,39 @@ def test_select_grasp_refuses_a_grasp_next_to_a_person():
     assert bb(keys.OUTCOME) == "detection_fail"
     rejected = rig.timeline.all("grasp_window_rejected")
     assert rejected and "from a person" in rejected[0]["reason"]
+
+
+def test_select_grasp_gives_up_with_grasp_fail_on_an_object_wider_than_the_gripper():
+    # an 8 cm face between the fingers (a 320 px wide frame, so it is all in view), a gripper that opens 7 cm at most: no window is taken,
+    # and after max_too_wide windows in a row the node fails with grasp_fail (not detection_fail)
+    rig = make_rig()
+
+    def grasp_to_tcp(grasp, state):  # the TCP convention: y = the closing axis (R's x)
+        close, approach = grasp.R[:, 0], grasp.R[:, 2]
+        T = np.eye(4)
+        T[:3, :3] = np.column_stack([np.cross(close, approach), close, approach])
+        T[:3, 3] = grasp.position
+        return T, min(grasp.width, 0.07)
+
+    rig.motion.grasp_to_tcp = grasp_to_tcp
+    tree = tree_of(rig, SelectGrasp("select", ctx=rig.ctx, span_margin=0.01, max_too_wide=2))
+    frame = make_frame(0, 0.0, 0.45, shape=(48, 320))
+    half_px = int(round(0.04 * frame.K[0, 0] / 0.45))
+    cu = int(frame.K[0, 2])
+    mask = np.zeros(frame.depth.shape, bool)
+    mask[:, cu - half_px:cu + half_px + 1] = True
+    statuses = []
+    for i in range(10):
+        g = make_grasp([0.45, 0.0, 0.3], seq=i, stamp=rig.clock.now(), width=0.05)
+        f = make_frame(i, rig.clock.now(), 0.45, shape=(48, 320))
+        rig.perception.view = PerceptionView(seq=i, stamp=f.stamp, frame=f, grasp=g,
+                                             object_mask=mask,
+                                             object_centroid=np.array([0.45, 0.0, 0.3]))
+        tree.tick()
+        statuses.append(tree.root.status)
+        rig.step()
+    assert Status.SUCCESS not in statuses
+    assert statuses[4] == Status.RUNNING  # the first too-wide window only starts a new one
+    assert statuses[9] == Status.FAILURE
+    assert bb(keys.OUTCOME) == "grasp_fail"
+    assert "more than the gripper's 70 mm opening" in bb(keys.REASONS)[0]

@@ -527,35 +527,48 @@ def test_track_grasp_ignores_a_jump_to_another_spot_of_a_still_object():
     assert np.isclose(bb(keys.GRASP).position[1], 0.0)
 
 
-def test_select_grasp_centres_the_fingers_on_the_object_and_opens_for_it():
-    # GG-CNN's grasp sits 5 mm off the middle of a 2 cm face and asks for 1 cm: the grasp is
-    # moved to the middle and opened to 2 cm + span_margin
-    rig = make_rig()
+def _present_face(rig, select, half_width, grasp_y, grasp_width, frames=5, shape=(48, 64),
+                  max_opening=None):
+    """Tick ``select`` over ``frames`` fresh frames of an object face ``2 * half_width`` m wide
+    (a column band at 0.45 m) with GG-CNN's grasp at ``grasp_y``; statuses per tick. The fake
+    motion's TCP: y = the closing axis (R's x); it opens to the grasp's width, at most
+    ``max_opening``."""
 
-    def grasp_to_tcp(grasp, state):  # the TCP convention: y = the closing axis (R's x)
+    def grasp_to_tcp(grasp, state):
         close, approach = grasp.R[:, 0], grasp.R[:, 2]
         T = np.eye(4)
         T[:3, :3] = np.column_stack([np.cross(close, approach), close, approach])
         T[:3, 3] = grasp.position
-        return T, grasp.width
+        opening = grasp.width if max_opening is None else min(grasp.width, max_opening)
+        return T, opening
 
     rig.motion.grasp_to_tcp = grasp_to_tcp
-    tree = tree_of(rig, SelectGrasp("select", ctx=rig.ctx, span_margin=0.01,
-                                    centre_on_object=True))
-    frame = make_frame(0, 0.0, 0.45)
-    half_px = int(round(0.01 * frame.K[0, 0] / 0.45))
+    tree = tree_of(rig, select)
+    frame = make_frame(0, 0.0, 0.45, shape=shape)
+    half_px = int(round(half_width * frame.K[0, 0] / 0.45))
     cu = int(frame.K[0, 2])
     mask = np.zeros(frame.depth.shape, bool)
     mask[:, cu - half_px:cu + half_px + 1] = True
-    for i in range(5):
-        g = make_grasp([0.45, 0.005, 0.3], seq=i, stamp=rig.clock.now(), width=0.01)
-        f = make_frame(i, rig.clock.now(), 0.45)
+    statuses = []
+    for i in range(frames):
+        g = make_grasp([0.45, grasp_y, 0.3], seq=i, stamp=rig.clock.now(), width=grasp_width)
+        f = make_frame(i, rig.clock.now(), 0.45, shape=shape)
         rig.perception.view = PerceptionView(seq=i, stamp=f.stamp, frame=f, grasp=g,
                                              object_mask=mask,
                                              object_centroid=np.array([0.45, 0.0, 0.3]))
         tree.tick()
+        statuses.append(tree.root.status)
         rig.step()
-    assert tree.root.status == Status.SUCCESS
+    return statuses
+
+
+def test_select_grasp_centres_the_fingers_on_the_object_and_opens_for_it():
+    # GG-CNN's grasp sits 5 mm off the middle of a 2 cm face and asks for 1 cm: the grasp is
+    # moved to the middle and opened to 2 cm + span_margin
+    rig = make_rig()
+    select = SelectGrasp("select", ctx=rig.ctx, span_margin=0.01, centre_on_object=True)
+    statuses = _present_face(rig, select, 0.01, 0.005, 0.01)
+    assert statuses[-1] == Status.SUCCESS
     grasp = bb(keys.GRASP)
     assert grasp.position[1] == pytest.approx(0.0, abs=0.001)
     assert grasp.width == pytest.approx(0.03, abs=0.002)  # this fake opens to the width
@@ -565,30 +578,9 @@ def test_select_grasp_opens_the_fingers_for_the_object_about_the_tcp_by_default(
     # GG-CNN's grasp sits 5 mm off the middle of a 2 cm face and asks for 1 cm: the grasp stays,
     # the fingers open to twice the far side's 1.5 cm + span_margin
     rig = make_rig()
-
-    def grasp_to_tcp(grasp, state):  # the TCP convention: y = the closing axis (R's x)
-        close, approach = grasp.R[:, 0], grasp.R[:, 2]
-        T = np.eye(4)
-        T[:3, :3] = np.column_stack([np.cross(close, approach), close, approach])
-        T[:3, 3] = grasp.position
-        return T, grasp.width
-
-    rig.motion.grasp_to_tcp = grasp_to_tcp
-    tree = tree_of(rig, SelectGrasp("select", ctx=rig.ctx, span_margin=0.01))
-    frame = make_frame(0, 0.0, 0.45)
-    half_px = int(round(0.01 * frame.K[0, 0] / 0.45))
-    cu = int(frame.K[0, 2])
-    mask = np.zeros(frame.depth.shape, bool)
-    mask[:, cu - half_px:cu + half_px + 1] = True
-    for i in range(5):
-        g = make_grasp([0.45, 0.005, 0.3], seq=i, stamp=rig.clock.now(), width=0.01)
-        f = make_frame(i, rig.clock.now(), 0.45)
-        rig.perception.view = PerceptionView(seq=i, stamp=f.stamp, frame=f, grasp=g,
-                                             object_mask=mask,
-                                             object_centroid=np.array([0.45, 0.0, 0.3]))
-        tree.tick()
-        rig.step()
-    assert tree.root.status == Status.SUCCESS
+    statuses = _present_face(rig, SelectGrasp("select", ctx=rig.ctx, span_margin=0.01),
+                             0.01, 0.005, 0.01)
+    assert statuses[-1] == Status.SUCCESS
     grasp = bb(keys.GRASP)
     assert grasp.position[1] == pytest.approx(0.005, abs=1e-9)
     assert grasp.width == pytest.approx(0.04, abs=0.002)  # this fake opens to the width
@@ -612,34 +604,13 @@ def test_select_grasp_refuses_a_grasp_next_to_a_person():
 
 
 def test_select_grasp_gives_up_with_grasp_fail_on_an_object_wider_than_the_gripper():
-    # an 8 cm face between the fingers (a 320 px wide frame, so it is all in view), a gripper that opens 7 cm at most: no window is taken,
-    # and after max_too_wide windows in a row the node fails with grasp_fail (not detection_fail)
+    # an 8 cm face between the fingers (a 320 px wide frame, so it is all in view), a gripper
+    # that opens 7 cm at most: no window is taken, and after max_too_wide windows in a row the
+    # node fails with grasp_fail (not detection_fail)
     rig = make_rig()
-
-    def grasp_to_tcp(grasp, state):  # the TCP convention: y = the closing axis (R's x)
-        close, approach = grasp.R[:, 0], grasp.R[:, 2]
-        T = np.eye(4)
-        T[:3, :3] = np.column_stack([np.cross(close, approach), close, approach])
-        T[:3, 3] = grasp.position
-        return T, min(grasp.width, 0.07)
-
-    rig.motion.grasp_to_tcp = grasp_to_tcp
-    tree = tree_of(rig, SelectGrasp("select", ctx=rig.ctx, span_margin=0.01, max_too_wide=2))
-    frame = make_frame(0, 0.0, 0.45, shape=(48, 320))
-    half_px = int(round(0.04 * frame.K[0, 0] / 0.45))
-    cu = int(frame.K[0, 2])
-    mask = np.zeros(frame.depth.shape, bool)
-    mask[:, cu - half_px:cu + half_px + 1] = True
-    statuses = []
-    for i in range(10):
-        g = make_grasp([0.45, 0.0, 0.3], seq=i, stamp=rig.clock.now(), width=0.05)
-        f = make_frame(i, rig.clock.now(), 0.45, shape=(48, 320))
-        rig.perception.view = PerceptionView(seq=i, stamp=f.stamp, frame=f, grasp=g,
-                                             object_mask=mask,
-                                             object_centroid=np.array([0.45, 0.0, 0.3]))
-        tree.tick()
-        statuses.append(tree.root.status)
-        rig.step()
+    select = SelectGrasp("select", ctx=rig.ctx, span_margin=0.01, max_too_wide=2)
+    statuses = _present_face(rig, select, 0.04, 0.0, 0.05, frames=10, shape=(48, 320),
+                             max_opening=0.07)
     assert Status.SUCCESS not in statuses
     assert statuses[4] == Status.RUNNING  # the first too-wide window only starts a new one
     assert statuses[9] == Status.FAILURE

@@ -71,9 +71,13 @@ class SelectGrasp(H2RBehaviour, OutcomeMixin):
     symmetrically about the TCP, pass either side of it with ``span_margin`` to spare; with
     ``centre_on_object`` it is also moved along the closing axis to the extent's middle (off by
     default: the move takes the fingers away from where perception checked them against the
-    person; on side-left with the 70 % GG-CNN weights it led to a contact) (GG-CNN's grasp pixel can sit off the
-    middle, its width plus the gripper's width margin can be narrower than the object; the
-    opening stays capped at the gripper's maximum).
+    person; on side-left with the 70 % GG-CNN weights it led to a contact) (GG-CNN's grasp pixel
+    can sit off the middle, its width plus the gripper's width margin can be narrower than the
+    object; the opening stays capped at the gripper's maximum). Without it the grasp is still
+    centred as a fallback when the symmetric opening is more than the gripper opens but the
+    centred one is not (move-after-start: 8 mm off the middle of the spam can, the capped
+    opening put the near finger 2 mm from it, it was loaded alone as the fingers closed and
+    tripped the contact reflex). The human-clearance check below runs on the fitted grasp.
     A mean grasp whose gripper volume (fingers, the gap between them, the hand, swept from the
     TCP) comes within ``min_clearance`` m of a human point in the newest frame is not taken
     either (the same check as MonitorHumanProximity; negative: off).
@@ -183,22 +187,32 @@ class SelectGrasp(H2RBehaviour, OutcomeMixin):
         if extent is None:
             return result, False
         lo, hi = extent
-        centre = (lo + hi) / 2
-        need = (hi - lo) + self.params["span_margin"]
-        if not self.params["centre_on_object"]:
-            centre = 0.0
-            need = 2 * max(abs(lo), abs(hi)) + self.params["span_margin"]  # symmetric about the TCP
-        fitted = replace(grasp, position=np.asarray(grasp.position) + centre * T_grasp[:3, 1],
-                         width=float(grasp.width) + max(0.0, need - opening))
-        _, opened = self.motion.grasp_to_tcp(fitted, state)
         span = (hi - lo) + self.params["span_margin"]
+
+        def fit(centre, need):
+            g = replace(grasp, position=np.asarray(grasp.position) + centre * T_grasp[:3, 1],
+                        width=float(grasp.width) + max(0.0, need - opening))
+            return g, self.motion.grasp_to_tcp(g, state)[1]
+
+        centred = self.params["centre_on_object"]
+        if centred:
+            centre, need = (lo + hi) / 2, span
+        else:
+            centre, need = 0.0, 2 * max(abs(lo), abs(hi)) + self.params["span_margin"]
+        fitted, opened = fit(centre, need)
         if span > opened + 1e-6:  # even centred the fingers would land on it
             return replace(result, grasp=None,
                            reason=f"object {(hi - lo) * 1000:.0f} mm wide between the fingers, "
                                   f"more than the gripper's {opened * 1000:.0f} mm opening"), True
+        if need > opened + 1e-6:
+            # the symmetric opening is capped: the near finger would land on the object (and
+            # be loaded alone as the fingers close); centred on the extent they pass either side
+            centred = True
+            centre, need = (lo + hi) / 2, span
+            fitted, opened = fit(centre, need)
         self.timeline.add(self.now(), "grasp_fitted", shift=round(centre, 4),
                           width=round(float(grasp.width), 4), span=round(hi - lo, 4),
-                          opening=round(float(opened), 4))
+                          opening=round(float(opened), 4), centred=centred)
         return replace(result, grasp=fitted), False
 
 

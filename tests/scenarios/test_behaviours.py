@@ -586,6 +586,21 @@ def test_select_grasp_opens_the_fingers_for_the_object_about_the_tcp_by_default(
     assert grasp.width == pytest.approx(0.04, abs=0.002)  # this fake opens to the width
 
 
+def test_select_grasp_centres_when_the_symmetric_opening_is_more_than_the_gripper_opens():
+    # a 5 cm face, GG-CNN's grasp 1 cm off its middle, a gripper that opens 7 cm at most: about
+    # the TCP the fingers would need 2 * 3.5 cm + 1 cm = 8 cm (capped to 7: the near finger lands
+    # on the object); centred they need 5 + 1 = 6 cm, so the grasp moves to the middle even with
+    # centre_on_object off
+    rig = make_rig()
+    statuses = _present_face(rig, SelectGrasp("select", ctx=rig.ctx, span_margin=0.01),
+                             0.025, 0.01, 0.04, shape=(48, 320), max_opening=0.07)
+    assert statuses[-1] == Status.SUCCESS
+    grasp = bb(keys.GRASP)
+    assert grasp.position[1] == pytest.approx(0.0, abs=0.002)
+    assert 0.058 <= grasp.width <= 0.07
+    assert rig.timeline.first("grasp_fitted")["centred"] is True
+
+
 def test_select_grasp_refuses_a_grasp_next_to_a_person():
     rig = make_rig()
     tree = tree_of(rig, SelectGrasp("select", ctx=rig.ctx, timeout_s=1.0))

@@ -58,13 +58,15 @@ data:
   bumps: [0, 4]                   # flat ellipsoid bumps on the background (non-flat tables)
   bump_height: [0.003, 0.02]      # m
   clutter: [0, 3]                 # distractor objects near the crop edges
-  # Clutter gets grasp labels too (a good grasp on a graspable distractor is a grasp) when it is
-  # mostly visible: at least clutter_min_visible of its grasp centres (spread over its top) in the
-  # frame and visible on it (mostly cut off by the crop edge or under the slab: none). Same
-  # gripper rules as the object, and each rectangle's jaw tips >= clutter_border_px inside the frame.
+  # Clutter gets grasp labels too (a good grasp on a graspable distractor is a grasp, also on a
+  # distractor cut by the crop edge): each of its geometric grasps with the object's gripper and
+  # visibility rules whose whole opening (both jaw tips: its chord plus both margins) lies
+  # >= clutter_border_px inside the frame (generator v4). clutter_min_visible > 0 also demands
+  # that share of its grasp centres in view before any is labelled (v3 used 0.6: most clutter,
+  # cut by the edge, stayed unlabelled and a peak on it was a miss).
   clutter_labels: true
   clutter_border_px: 2
-  clutter_min_visible: 0.6
+  clutter_min_visible: 0.0
   imaginary_plane_probability: 0.3  # apply the paper's plane clipping (d_obj + 0.08, -0.16)
   # D435-like depth noise and holes
   noise_sigma_base: 0.0006        # m
@@ -85,6 +87,9 @@ data:
   test_count: 400
   test_only_families: [pear, hammer, dumbbell]   # never seen in training
   train_families: [box, cylinder, sphere, ellipsoid, capsule, banana, bottle, can, fruit]
+  # Rendered into the train split only (the val and held-out splits keep their families and images):
+  # compound = a generic bar with 1-2 bulky heads (shapes.compound), not a held-out family.
+  extra_train_families: []
 
 train:
   seed: 1

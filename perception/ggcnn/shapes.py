@@ -6,7 +6,8 @@ surface, a horizontal closing direction and the object's width across it. A para
 closes across the object; its rectangle's opening is that width plus a margin on each side.
 
 Training families: box, cylinder, sphere, ellipsoid, capsule, banana, bottle, can, fruit.
-Held-out only (never seen in training): pear, hammer, dumbbell.
+Held-out only (never seen in training): pear, hammer, dumbbell. Training only (optional,
+``data.extra_train_families``): compound, a generic bar with one or two bulky heads.
 """
 
 from __future__ import annotations
@@ -172,9 +173,9 @@ def banana(rng, L, wmax, step, na):
         rr = r * (0.7 + 0.3 * math.sin(math.pi * (i + 0.5) / n))
         q = _quat_mul(_quat_z(phi), _quat_y90())
         s.parts.append(Part(CAPSULE, (rr, max(seg / 2 - rr * 0.3, 0.002), 0), (cx, cy, rr), q))
-        if 0 < i < n - 1 or n <= 4:
-            al = (math.cos(phi), math.sin(phi), 0.0)
-            s.grasp((cx, cy, 2 * rr), (-al[1], al[0], 0.0), 2 * rr)
+        # a grasp across every segment, the ends too (generator v4; v3 skipped the ends when n > 4)
+        al = (math.cos(phi), math.sin(phi), 0.0)
+        s.grasp((cx, cy, 2 * rr), (-al[1], al[0], 0.0), 2 * rr)
     return s
 
 
@@ -252,6 +253,8 @@ def hammer(rng, L, wmax, step, na):
     _line(s, -hl / 2 + hd / 2, hl / 2 - hd / 2, 0.0, hd, hd, step, closing=(1, 0, 0), along=(0, 1, 0))
     for g in range(len(s.points)):
         s.points[g] = s.points[g] + np.array([L / 2 - hd / 2, 0, 0]) * (s.closings[g][0] > 0.5)
+    if hl <= wmax:  # the head across its length, as a box's second closing (generator v4; v3 lacked it)
+        s.grasp((L / 2 - hd / 2, 0, hd), (0, 1, 0), hl)
     return s
 
 
@@ -307,8 +310,59 @@ def primitive(typ: str, size, rest_quat, step: float, na: int) -> ShapeSample:
     return s
 
 
+def compound(rng, L, wmax, step, na):
+    """A generic head-and-handle compound (training only): a lying bar with one or two wider parts.
+
+    The bar (box, cylinder or capsule along x) carries 1-2 heads (box, sphere or standing
+    cylinder) at random places along it, ends or middle. Grasps: across the bar away from the
+    heads (jaws clear of them), and across a head perpendicular to the bar where it fits, round
+    heads within ±45° of that (the jaws clear the bar). Teaches "thin part next to a bulky part"
+    without being a hammer or dumbbell of the held-out split (their parts, proportions and
+    placements are drawn differently here).
+    """
+    s = ShapeSample("compound", [])
+    L = max(L, 0.06)
+    hw = _u(rng, 0.008, min(0.03, wmax))                  # bar width
+    bar = str(rng.choice([BOX, CYLINDER, CAPSULE]))
+    if bar == BOX:
+        ht = _u(rng, 0.006, 0.025)
+        s.parts.append(Part(BOX, (L / 2, hw / 2, ht / 2), (0, 0, ht / 2)))
+    else:
+        ht = hw
+        s.parts.append(Part(bar, (hw / 2, L / 2 - (hw / 2 if bar == CAPSULE else 0.0), 0), (0, 0, hw / 2), _quat_y90()))
+    heads = []
+    for _ in range(int(rng.integers(1, 3))):
+        typ = str(rng.choice([BOX, SPHERE, CYLINDER]))
+        hs = _u(rng, 1.3, 3.2) * hw                       # head size across the bar
+        hx = _u(rng, 0.012, 0.05) if typ == BOX else hs   # head size along the bar
+        x = _u(rng, -L / 2 + hx / 2, L / 2 - hx / 2)
+        if any(abs(x - x2) < (hx + h2) / 2 + 0.01 for x2, h2 in heads):
+            continue
+        heads.append((x, hx))
+        if typ == BOX:
+            hz = _u(rng, ht, ht + 0.03)
+            s.parts.append(Part(BOX, (hx / 2, hs / 2, hz / 2), (x, 0, hz / 2)))
+            if hs <= wmax:
+                s.grasp((x, 0, hz), (0, 1, 0), hs)
+        elif typ == SPHERE:
+            r = hs / 2
+            s.parts.append(Part(SPHERE, (r, 0, 0), (x, 0, r)))
+            if hs <= wmax:
+                _round(s, (x, 0, 2 * r), hs, na, sector=math.radians(45))
+        else:
+            r, hz = hs / 2, _u(rng, ht, ht + 0.04)
+            s.parts.append(Part(CYLINDER, (r, hz / 2, 0), (x, 0, hz / 2)))
+            if hs <= wmax:
+                _round(s, (x, 0, hz), hs, na, sector=math.radians(45))
+    n = max(2, int(L / step) + 1)
+    for t in np.linspace(-L / 2 + hw / 2, L / 2 - hw / 2, n):  # across the bar, jaws clear of every head
+        if all(abs(t - x) > hx / 2 + hw / 2 + 0.01 for x, hx in heads):
+            s.grasp((t, 0, ht), (0, 1, 0), hw)
+    return s
+
+
 FAMILIES = {f.__name__: f for f in (box, cylinder, sphere, ellipsoid, capsule, banana, bottle, can,
-                                     fruit, pear, hammer, dumbbell)}
+                                     fruit, pear, hammer, dumbbell, compound)}
 
 
 def make(family: str, rng, longest: float, max_width: float, step: float, round_angles: int) -> ShapeSample:

@@ -7,8 +7,9 @@ noise (z²-growing, correlated), quantisation and holes (stereo shadows at edges
 speckle); then either the paper's imaginary-plane clipping (holes become the plane) or
 inpainting, i.e. what the grasp worker feeds GG-CNN. Labels are grasp rectangles
 ``(row, col, angle, width_px)`` from the object's geometry, kept only where the grasp centre is
-visible and the opening fits the gripper and GG-CNN's 150 px width range; clutter objects that
-are mostly visible get labels by the same rules (a grasp on them is a grasp, not a miss).
+visible and the opening fits the gripper and GG-CNN's 150 px width range; clutter objects
+get labels by the same rules wherever a grasp's whole opening is in the frame (a grasp on
+them is a grasp, not a miss), even when the crop edge cuts the object.
 
 A split is stored as one ``.npz``: ``depth`` (N,S,S) float16 relative to each image's mean,
 ``mean`` (N,), ``family`` (N,), ``rects`` (M,4) float32 and ``offsets`` (N+1,).
@@ -29,9 +30,12 @@ import numpy as np
 from perception.ggcnn import shapes
 from perception.ggcnn.grasp import Grasp
 
-GENERATOR_VERSION = 3  # 2: object orientations rendered (scene geom_sameframe fix); 3: clutter labelled
-# The random stream of a sample is seeded with SCENE_VERSION, not GENERATOR_VERSION: version 3
-# only added labels, so every seed still renders the same scene as in version 2 (old and new
+# 2: object orientations rendered (scene geom_sameframe fix); 3: mostly visible clutter labelled;
+# 4: every clutter grasp whose whole opening (both jaw tips) is in the frame is labelled (cut-off clutter too),
+#    and a banana's end segments carry grasps like its middle ones.
+GENERATOR_VERSION = 4
+# The random stream of a sample is seeded with SCENE_VERSION, not GENERATOR_VERSION: versions 3
+# and 4 only added labels, so every seed still renders the same scene as in version 2 (old and new
 # weights and labels are compared on the same images). Bump it when the scenes change.
 SCENE_VERSION = 2
 
@@ -173,23 +177,29 @@ class Generator:
         return Sample(family, depth, clean, mask, grasps, f, d, on_clutter)
 
     def _clutter_labels(self, prim, Rc, ctr, cam, R_opt, f, margin, clean, cmask):
-        """Labels of one clutter object, only when it is mostly visible.
+        """Labels of one clutter object: its grasps that are whole in the frame.
 
-        At least ``clutter_min_visible`` of its grasp centres (spread over its top) must be in the
-        frame and visible on it: one mostly cut off by the crop edge, or under the slab, gets none.
-        Then the main object's rules (:meth:`_labels`), and each rectangle's jaw tips must lie at
-        least ``clutter_border_px`` inside the frame (no grasp reaching out of the image).
+        A clutter object cut by the crop edge is still an object: a grasp closing across a visible
+        part of it is a real grasp. So each of its geometric grasps gets the main object's rules
+        (:meth:`_labels`: centre visible on it, opening fits the gripper) and is kept when its
+        whole opening (both jaw tips, i.e. the object's chord plus both margins) lies at least
+        ``clutter_border_px`` inside the frame: a grasp reaching out of the image is not one the
+        camera can confirm. ``clutter_min_visible`` (default 0) can still demand that
+        a share of its grasp centres be in view before any is labelled (0.6 was generator v3).
         """
         if cmask.sum() < 20 or not prim.points:
             return []
-        S, seen = self.size, 0
-        for p in prim.points:
-            rc, z = self._project(Rc @ p + ctr, cam, R_opt, f)
-            ri, ci = int(round(rc[0])), int(round(rc[1]))
-            if 0 <= ri < S and 0 <= ci < S and cmask[ri, ci] and abs(clean[ri, ci] - z) <= 0.01:
-                seen += 1
-        if seen < float(self.cfg["clutter_min_visible"]) * len(prim.points):
-            return []
+        S = self.size
+        need = float(self.cfg["clutter_min_visible"])
+        if need > 0:
+            seen = 0
+            for p in prim.points:
+                rc, z = self._project(Rc @ p + ctr, cam, R_opt, f)
+                ri, ci = int(round(rc[0])), int(round(rc[1]))
+                if 0 <= ri < S and 0 <= ci < S and cmask[ri, ci] and abs(clean[ri, ci] - z) <= 0.01:
+                    seen += 1
+            if seen < need * len(prim.points):
+                return []
         b, out = float(self.cfg["clutter_border_px"]), []
         for g in self._labels(prim, Rc, ctr, cam, R_opt, f, margin, clean, cmask):
             dr, dc = -math.sin(g.angle) * g.width_px / 2, math.cos(g.angle) * g.width_px / 2
@@ -291,6 +301,9 @@ def _job(args):
 
 
 def split_key(cfg: dict, seed: int, count: int, families) -> str:
+    """Cache key of a split: generator config, seed, count, its families and the generator version
+    (``extra_train_families`` only chooses the train split's families, which are in the key)."""
+    cfg = {k: v for k, v in cfg.items() if k != "extra_train_families"}
     blob = json.dumps({"cfg": cfg, "seed": seed, "count": count, "families": list(families),
                        "v": GENERATOR_VERSION}, sort_keys=True, default=str)
     return hashlib.sha1(blob.encode()).hexdigest()[:10]

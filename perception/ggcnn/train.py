@@ -36,8 +36,8 @@ def split_spec(cfg: dict, name: str) -> tuple[int, int, list]:
     d = cfg["data"]
     train_f = list(d["train_families"])
     test_f = train_f + list(d["test_only_families"])
-    if name == "train":
-        return int(d["train_seed"]), int(d["train_count"]), train_f
+    if name == "train":  # extra (training-only) families: not in val or test, so those splits stay the same
+        return int(d["train_seed"]), int(d["train_count"]), train_f + list(d.get("extra_train_families", []))
     if name == "val":
         return int(d["train_seed"]) + 1, int(cfg["train"]["val_count"]), train_f
     if name == "test":

@@ -1,4 +1,5 @@
-"""Clutter labels: a mostly visible distractor gets the same antipodal labels as the object."""
+"""Clutter labels: a distractor, cut by the crop edge or not, gets the object's antipodal labels
+wherever a grasp's whole opening is in the frame."""
 
 import math
 
@@ -69,16 +70,46 @@ def test_clutter_fully_inside_the_image_gets_labels_across_it(generator):
         assert _chord(mask, g.row, g.col, axis(g.angle)) < 0.6 * _chord(mask, g.row, g.col, axis(g.angle + math.pi / 2))
 
 
-def test_clutter_mostly_cut_off_by_the_crop_edge_gets_none(generator):
+def test_clutter_cut_by_the_crop_edge_is_labelled_where_the_whole_opening_is_in_frame(generator):
+    """Generator v4: a box half out of the image keeps the grasps across its visible half."""
     half_view = 0.4 * 150 / F
-    labels, mask, _ = _render_box_clutter(generator, (half_view + 0.02, 0.0), yaw=0.0)
-    assert mask.any() and (mask[0].any() or mask[-1].any() or mask[:, 0].any() or mask[:, -1].any())  # cut by the edge
-    assert labels == []
+    labels, mask, _ = _render_box_clutter(generator, (half_view, 0.0), yaw=0.0)
+    assert mask[:, -1].any() or mask[-1].any() or mask[0].any() or mask[:, 0].any()  # cut by the edge
+    assert len(labels) >= 2
+    for g in labels:
+        assert mask[int(round(g.row)), int(round(g.col))]
+        for k in (-1, 1):  # both jaw tips (chord + margins) at least clutter_border_px inside
+            r = g.row - k * math.sin(g.angle) * g.width_px / 2
+            c = g.col + k * math.cos(g.angle) * g.width_px / 2
+            assert 2 <= r <= 297 and 2 <= c <= 297, g
+
+
+def test_clutter_grasps_reaching_out_of_the_frame_are_not_labelled(generator):
+    """Turned 90°, the same cut box closes across the edge: no rectangle may leave the image."""
+    half_view = 0.4 * 150 / F
+    labels, mask, _ = _render_box_clutter(generator, (half_view - 0.004, 0.0), yaw=math.pi / 2)
+    assert mask.any() and (mask[:, -1].any() or mask[-1].any() or mask[0].any() or mask[:, 0].any())
+    for g in labels:
+        for k in (-1, 1):
+            r = g.row - k * math.sin(g.angle) * g.width_px / 2
+            c = g.col + k * math.cos(g.angle) * g.width_px / 2
+            assert 2 <= r <= 297 and 2 <= c <= 297, g
+
+
+def test_min_visible_share_restores_the_v3_rule(generator, cfg):
+    """clutter_min_visible 0.6 (generator v3): the half-visible box gets no labels at all."""
+    g = Generator({**cfg["data"], "clutter_min_visible": 0.6})
+    try:
+        half_view = 0.4 * 150 / F
+        labels, _, _ = _render_box_clutter(g, (half_view, 0.0), yaw=0.0)
+        assert labels == []
+    finally:
+        g.close()
 
 
 def test_generated_samples_store_clutter_labels_on_clutter_pixels(generator, cfg):
     """Seeded samples: some clutter gets labels, off the object; the scenes are those of version 2."""
-    assert GENERATOR_VERSION == 3 and SCENE_VERSION == 2
+    assert GENERATOR_VERSION == 4 and SCENE_VERSION == 2
     found = 0
     for index in range(20):
         s = generator.sample(1001, index, cfg["data"]["train_families"][index % 9])

@@ -71,7 +71,7 @@ def _chord(mask, r, c, direction, limit=200):
     return total
 
 
-@pytest.mark.parametrize("family", ["box", "capsule", "ellipsoid", "cylinder"])
+@pytest.mark.parametrize("family", ["box", "capsule", "ellipsoid", "cylinder", "banana"])
 def test_labels_close_across_the_rendered_object(generator, cfg, family):
     """Each rectangle's opening is the object's chord along it plus the two margins."""
     margin = cfg["data"]["grasp_margin"]
@@ -99,7 +99,7 @@ def test_ground_truth_maps_score_100_percent_through_the_evaluation(generator, c
         # and a rotated copy of the labels must fail (the metric is not trivially satisfied)
         turned = rects.copy()
         turned[:, 2] += math.pi / 2
-        if family not in ("sphere", "fruit", "can", "pear", "cylinder", "ellipsoid"):  # round views
+        if family not in ("sphere", "fruit", "can", "pear", "cylinder", "ellipsoid", "compound"):  # round views
             assert not score_maps(label_maps((300, 300), turned, ws, jr), s.grasps, cfg), family
 
 

@@ -31,3 +31,36 @@ def test_held_out_families_are_not_trained_on(cfg):
     assert set(d["test_only_families"]).isdisjoint(d["train_families"])
     assert set(d["test_only_families"]) | set(d["train_families"]) <= set(FAMILIES)
     assert d["test_seed"] != d["train_seed"]
+
+
+def test_training_only_families_stay_out_of_validation_and_held_out(cfg):
+    """extra_train_families (compound) are rendered for training only: val/test splits unchanged."""
+    from perception.ggcnn.train import split_spec
+
+    c = {**cfg, "data": {**cfg["data"], "extra_train_families": ["compound"]}}
+    assert "compound" in split_spec(c, "train")[2]
+    for name in ("val", "test", "tests"):
+        assert split_spec(c, name) == split_spec(cfg, name)
+        assert "compound" not in split_spec(c, name)[2]
+    assert not set(cfg["data"]["test_only_families"]) & {"compound"}
+
+
+def test_hammer_head_and_banana_ends_carry_their_grasps(cfg):
+    """Generator v4 labels: a hammer head that fits closes across its length too (as a box's second
+    closing), and a banana has a grasp across each segment, the two ends included."""
+    from perception.ggcnn import shapes
+
+    rng = np.random.default_rng(3)
+    found = 0
+    for _ in range(20):
+        h = shapes.hammer(rng, 0.1, 0.05, 0.004, 12)
+        head = h.parts[1]
+        across = [k for k, cl in enumerate(h.closings) if abs(cl[1]) > 0.99 and abs(h.points[k][0] - head.pos[0]) < 1e-9]
+        if 2 * head.size[1] <= 0.05:
+            assert len(across) == 1 and abs(h.widths[across[0]] - 2 * head.size[1]) < 1e-9
+            found += 1
+        else:
+            assert across == []
+    assert found >= 3
+    b = shapes.banana(np.random.default_rng(5), 0.15, 0.05, 0.004, 12)
+    assert len(b.points) == len(b.parts)

@@ -36,6 +36,7 @@ import cv2
 import numpy as np
 
 from perception.ggcnn import GraspMaps
+from perception.human_memory import HumanMemory
 from control.grasp import pitch_approach
 from perception.imaging import deproject, dilate, to_base
 from perception.target import TargetSelector
@@ -117,6 +118,8 @@ class GraspSelector:
         self.rotate_always = rot["when"] == "always"
         self.prefer_last = bool(rot["prefer_last"])
         self._last_rotation = None  # the rotation of the previous frame's clear grasp
+        # Human points seen near the object and hidden now (a thumb behind it) still count.
+        self.memory = HumanMemory(grasp_cfg["human_memory"])
 
     def ungrow_radius(self, frame, depth: float) -> int:
         """Pixels of the segmentation's mask growth (``grown_m`` at ``depth``) plus
@@ -190,6 +193,9 @@ class GraspSelector:
                 inside = cv2.erode(inside, np.ones((3, 3), np.uint8), iterations=self.erode)
             allowed &= inside.astype(bool)
         check = Clearance(self, frame, human, target, r0, c0)
+        if self.volume_check and self.memory.enabled:
+            check.remembered = self.memory.recall(frame, target.centroid_base)
+            self.memory.remember(check.seen_points(), target.centroid_base, frame.stamp)
         plane = float(target.mean_depth + self.offset)
         evaluated = []  # (rotation, maps, quality, candidates) per rotation, in evaluation order
 
@@ -431,9 +437,16 @@ class Clearance:
         self.sel, self.frame, self.human, self.target = sel, frame, human, target
         self.r0, self.c0 = r0, c0
         self._points = None
+        self.remembered = np.zeros((0, 3))  # hidden human points (perception.human_memory)
 
     def points(self) -> np.ndarray:
-        """Human pixels with depth as (N, 3) base-frame points (computed once per frame)."""
+        """The human points the gripper must clear: this frame's and the remembered ones."""
+        if self.remembered.shape[0] == 0:
+            return self.seen_points()
+        return np.vstack([self.seen_points(), self.remembered])
+
+    def seen_points(self) -> np.ndarray:
+        """This frame's human pixels with depth as (N, 3) base-frame points (computed once)."""
         if self._points is None:
             k = self.sel.volume_stride
             human = self.human

@@ -108,6 +108,21 @@ def to_base(points_camera: np.ndarray, T_base_camera: np.ndarray) -> np.ndarray:
     return points_camera @ T[:3, :3].T + T[:3, 3]
 
 
+def to_camera(points_base: np.ndarray, T_base_camera: np.ndarray) -> np.ndarray:
+    """Nx3 (or 3,) base-frame points -> camera optical frame (the inverse of :func:`to_base`)."""
+    T = np.asarray(T_base_camera, np.float64)
+    return (np.asarray(points_base, np.float64) - T[:3, 3]) @ T[:3, :3]
+
+
+def project(points_camera: np.ndarray, K: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Nx3 camera-frame points (z > 0) -> (rows, cols) as floats (the inverse of
+    :func:`deproject`)."""
+    p = np.asarray(points_camera, np.float64).reshape(-1, 3)
+    cols = K[0, 0] * p[:, 0] / p[:, 2] + K[0, 2]
+    rows = K[1, 1] * p[:, 1] / p[:, 2] + K[1, 2]
+    return rows, cols
+
+
 def bbox_of(mask: np.ndarray) -> tuple[int, int, int, int] | None:
     """(x0, y0, x1, y1) of a bool mask, x1/y1 exclusive; None when empty."""
     rows = np.flatnonzero(mask.any(axis=1))

@@ -134,6 +134,17 @@ grasp:
                              # center_on_chord) and opened at least to the chord + ...
       chord_margin_m: 0.01   # ... this (the trees' span_margin)
       batch: 16              # candidates checked per vectorised batch (first clear one wins)
+  # Occlusion memory (perception/human_memory.py): human points seen within radius_m of the
+  # object stay in the 3-D clearance check while hidden (a thumb behind the object, seen on the
+  # way in, keeps the retry's grasp off it), until keep_s old, seen through (the depth reading
+  # lies more than free_tolerance_m beyond them), or the object moved forget_move_m.
+  human_memory:
+    enabled: true
+    keep_s: 10.0
+    radius_m: 0.12
+    voxel_m: 0.005
+    free_tolerance_m: 0.01
+    forget_move_m: 0.06
   # Other closing directions: GG-CNN predicts on the crop rotated by each angle (the maps rotated
   # back, angles shifted), so every direction gets its own predicted quality. Only when no
   # candidate of the unrotated map is clear (when: blocked; always: every frame, 4x the GG-CNN time).

@@ -27,9 +27,9 @@ def camera_pose() -> np.ndarray:
 
 def scene(seq: int = 0, obj: bool = True, human: bool = True, obj_depth: float = 0.45,
           obj_size=(0.06, 0.08), shift=(0, 0), stamp: float = 0.0, h: int = 480, w: int = 640,
-          obj_colour=OBJECT, palm_behind_m: float = 0.02) -> Frame:
+          obj_colour=OBJECT, palm_behind_m: float = 0.02, finger_gap_m: float = 0.004) -> Frame:
     """One frame. ``shift`` moves hand and object by (rows, cols) pixels; the palm is
-    ``palm_behind_m`` behind the object."""
+    ``palm_behind_m`` behind the object, the fingers ``finger_gap_m`` beside its sides."""
     fx = K[0, 0] * w / 640.0
     k = np.array([[fx, 0, w / 2], [0, fx, h / 2], [0, 0, 1.0]])
     rgb = np.zeros((h, w, 3), np.uint8)
@@ -67,7 +67,7 @@ def scene(seq: int = 0, obj: bool = True, human: bool = True, obj_depth: float =
     if human:
         ow = obj_size[0]
         for side in (-1, 1):
-            x = side * (ow / 2 + 0.004) if obj else side * 0.02
+            x = side * (ow / 2 + finger_gap_m) if obj else side * 0.02
             finger = rect(x, -0.005, 0.009, 0.035, obj_depth - 0.005)
             paint(finger, SKIN, obj_depth - 0.005, TruthLabel.HUMAN)
     return Frame(seq=seq, stamp=stamp, rgb=rgb, depth=depth, K=k, T_base_camera=camera_pose(),

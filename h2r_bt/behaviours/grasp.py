@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Optional
+
 import numpy as np
 from py_trees.common import Status
 
@@ -14,8 +16,9 @@ from h2r_bt.behaviours.monitors import gripper_volume, human_clearance
 from h2r_bt.behaviours.perception import fresh_view
 
 
-def object_points(view, stride: int = 2):
-    """The object's pixels with depth as (N, 3) base-frame points; None when there are none."""
+def object_pixels(view, stride: int = 2):
+    """``(points, rows, cols)``: the object's pixels with depth as (N, 3) base-frame points and
+    their pixel coordinates; None when there are none."""
     mask = view.object_mask
     frame = view.frame
     if mask is None or frame is None:
@@ -26,8 +29,98 @@ def object_points(view, stride: int = 2):
     valid = z > 0
     if not valid.any():
         return None
-    cam = deproject(frame.K, rows[valid].astype(float), cols[valid].astype(float), z[valid])
-    return cam @ frame.T_base_camera[:3, :3].T + frame.T_base_camera[:3, 3]
+    rows, cols = rows[valid], cols[valid]
+    cam = deproject(frame.K, rows.astype(float), cols.astype(float), z[valid])
+    return cam @ frame.T_base_camera[:3, :3].T + frame.T_base_camera[:3, 3], rows, cols
+
+
+def object_points(view, stride: int = 2):
+    """The object's pixels with depth as (N, 3) base-frame points; None when there are none."""
+    found = object_pixels(view, stride)
+    return None if found is None else found[0]
+
+
+def touches_border(mask, px: int) -> bool:
+    """Whether a mask has pixels within ``px`` of the image border (the object is cut by it)."""
+    if mask is None or not mask.any():
+        return False
+    h, w = mask.shape
+    return bool(mask[:px].any() or mask[h - px:].any() or mask[:, :px].any()
+                or mask[:, w - px:].any())
+
+
+class ObjectMotion:
+    """How far the object has moved (base frame) since the first frame, from the ends of its
+    visible extent that are its own edges.
+
+    The mean of the visible points (perception's centroid) lags a moving object whenever part
+    of it leaves the view: on the arm's swing toward the pre-grasp the camera turns and the
+    object slides out over the image border (move-after-start: the centroid had followed 2 cm
+    of a 4.6 cm move). Here, along each base axis, the object's visible extent has two ends
+    (the ``1`` / ``99`` percentiles of the points); an end is the object's own edge unless more
+    than ``max_cut`` of the points within ``edge_tol`` m of it lie within ``cut_px`` pixels of
+    the image border or of a human pixel (a finger or the border cuts it there). Each such edge
+    is anchored to the object the first time it is seen (its value minus the displacement so
+    far); the displacement along an axis is the mean of its anchored edges' moves, and stays
+    where it was while none is seen. An edge moving ``max_step`` m more than the estimate in one
+    frame is not the same edge any more (a face turned into or out of view) and is anchored
+    anew. A pure translation: the person moves the object, and turning it a little moves its
+    edges by millimetres.
+    """
+
+    def __init__(self, edge_tol: float = 0.004, cut_px: int = 6, max_cut: float = 0.2,
+                 max_step: float = 0.015, min_points: int = 10, stride: int = 2):
+        self.edge_tol, self.cut_px, self.max_cut = edge_tol, cut_px, max_cut
+        self.max_step, self.min_points, self.stride = max_step, min_points, stride
+        self.anchors: dict = {}  # (axis, 0 = low end | 1 = high end) -> edge minus displacement
+        self.moved = np.zeros(3)
+
+    def edges(self, view) -> Optional[dict]:
+        """(axis, end) -> (value in m, whether it is the object's own edge); None without
+        object points."""
+        import cv2
+
+        found = object_pixels(view, self.stride)
+        if found is None:
+            return None
+        pts, rows, cols = found
+        h, w = view.object_mask.shape
+        b = self.cut_px
+        cut = (rows < b) | (cols < b) | (rows >= h - b) | (cols >= w - b)
+        human = view.human_mask
+        if human is not None and human.any():
+            near = cv2.dilate(human.astype(np.uint8), np.ones((2 * b + 1, 2 * b + 1), np.uint8))
+            cut |= near[rows, cols].astype(bool)
+        out = {}
+        for axis in range(3):
+            v = pts[:, axis]
+            lo, hi = np.percentile(v, 1.0), np.percentile(v, 99.0)
+            for end, value, at in ((0, lo, v <= lo + self.edge_tol),
+                                   (1, hi, v >= hi - self.edge_tol)):
+                own = int(at.sum()) >= self.min_points and float(cut[at].mean()) <= self.max_cut
+                out[(axis, end)] = (float(value), own)
+        return out
+
+    def update(self, view) -> Optional[np.ndarray]:
+        """The displacement (3,) after this frame; None when the object has no points."""
+        edges = self.edges(view)
+        if edges is None:
+            return None
+        moved = self.moved.copy()
+        for axis in range(3):
+            moves = [value - self.anchors[k] for k, (value, own) in edges.items()
+                     if k[0] == axis and own and k in self.anchors
+                     and abs(value - self.anchors[k] - self.moved[axis]) <= self.max_step]
+            if moves:
+                moved[axis] = float(np.mean(moves))
+        for k, (value, own) in edges.items():
+            if not own:
+                self.anchors.pop(k, None)
+            elif k not in self.anchors \
+                    or abs(value - self.anchors[k] - self.moved[k[0]]) > self.max_step:
+                self.anchors[k] = value - moved[k[0]]
+        self.moved = moved
+        return moved.copy()
 
 
 def object_extent(view, T_grasp: np.ndarray, volume: dict, stride: int = 2,
@@ -220,10 +313,14 @@ class SelectGrasp(H2RBehaviour, OutcomeMixin):
 class TrackGrasp(H2RBehaviour):
     """Closed loop: keep re-selecting the grasp from fresh frames while approaching; freeze late.
 
-    A sliding window of the last ``window`` grasps (and object centroids) is filtered as in
+    A sliding window of the last ``window`` grasps (and object positions) is filtered as in
     :class:`SelectGrasp`. The grasp keeps its orientation and width and moves with the object:
-    by the displacement of the object's centroid (window mean) since tracking started, once that
-    exceeds ``deadband`` m (smaller drifts are the view changing). The re-selected grasps only
+    by the object's displacement since tracking started (window mean), once that exceeds
+    ``deadband`` m (smaller drifts are the view changing). The displacement is measured from
+    the ends of the object's visible extent that are its own edges (:class:`ObjectMotion`,
+    ``edge_tol``, ``cut_px``, ``max_cut``, ``edge_step``), not from perception's centroid of the
+    visible points, which lags when the object slides out over the image border on the arm's
+    swing (the centroid is the "centroid" below only where the object has no point with depth). The re-selected grasps only
     confirm the move: their surface point jumps around as the camera sees the object from new
     angles, so their position is never taken, and along the approach axis not even compared (a
     surface point moves along the viewing ray whenever the view changes; taking it would drive
@@ -231,9 +328,11 @@ class TrackGrasp(H2RBehaviour):
     lifted or pulled toward the robot otherwise leaves the target inside it and the holding
     hand inside the gripper's path. An update is taken only when it is the same grasp on a
     moved object: the re-selected grasp's displacement across the approach axis matches the
-    centroid's within ``consistency`` m in every axis (a re-selection that jumps to another spot
-    of a still object is ignored), the target moves at most ``max_jump`` m, and the gripper volume stays
-    ``min_clearance`` m from any person (as in SelectGrasp). Once the TCP is within
+    object's within ``consistency`` m in every axis (a re-selection that jumps to another spot
+    of a still object is ignored; not checked while the object is cut by the image border,
+    where GG-CNN sees only part of it and its grasp moves with what is in view), the target
+    moves at most ``max_jump`` m, and the gripper volume stays ``min_clearance`` m from any
+    person (as in SelectGrasp). Once the TCP is within
     ``freeze_distance`` m of the grasp, or (``freeze_at_pregrasp``) the servo has reached the
     pre-grasp and moves straight in, the grasp is frozen for the rest of the approach
     (``grasp_frozen``): the camera nears its blind zone and sees the object only in part, so
@@ -256,6 +355,13 @@ class TrackGrasp(H2RBehaviour):
         "freeze_distance": (float, 0.06, "freeze the grasp when the TCP is this close (m) ..."),
         "freeze_at_pregrasp": (bool, True, "... or once the servo moves straight in from the "
                                            "pre-grasp"),
+        "edge_tol": (float, 0.004, "object points this near an end of its extent make that "
+                                   "end (m)"),
+        "cut_px": (int, 6, "an end is cut, not the object's edge, when its points lie this "
+                           "near the image border or a human pixel (px) ..."),
+        "max_cut": (float, 0.2, "... more than this fraction of them"),
+        "edge_step": (float, 0.015, "an edge moving this much more than the object in one "
+                                    "frame is anchored anew (m)"),
         "max_age_s": (float, 0.2, "frames older than this do not count (s)"),
     }
 
@@ -270,6 +376,9 @@ class TrackGrasp(H2RBehaviour):
         self.updates = 0
         self.ignored = 0
         self.reference = None  # (grasp position, object centroid) when tracking started
+        p = self.params
+        self.object_motion = ObjectMotion(p["edge_tol"], p["cut_px"], p["max_cut"],
+                                          p["edge_step"])
         self.write(keys.GRASP_FROZEN, False)
 
     def update(self) -> Status:
@@ -288,17 +397,19 @@ class TrackGrasp(H2RBehaviour):
         if view is None or view.grasp is None or view.object_centroid is None \
                 or view.seq == self.last_seq or current is None:
             return self.say(f"tracking ({self.updates} updates, {self.ignored} ignored)")
-        centre = np.asarray(view.object_centroid, dtype=float)
+        centroid = np.asarray(view.object_centroid, dtype=float)
         self.last_seq = view.seq
+        moved_now = self.object_motion.update(view)
         if self.reference is None:
-            self.reference = (current.position.copy(), centre.copy())
+            self.reference = (current.position.copy(), centroid.copy())
+        centre = centroid if moved_now is None else self.reference[1] + moved_now
         self.window = (self.window + [view.grasp])[-p["window"]:]
         self.centroids = (self.centroids + [centre])[-p["window"]:]
         if len(self.window) < p["window"]:
             return self.say(f"tracking, window {len(self.window)}/{p['window']}")
         result = filter_window(self.window, p["max_position_dev"], p["max_quaternion_dev"],
                                p["min_kept"])
-        new = None
+        new, why = None, "no grasp survived the window's filter"
         if result.grasp is not None:
             # the re-selected grasp is compared across the approach axis only (see above)
             T_grasp, _ = self.motion.grasp_to_tcp(current, self.state())
@@ -311,8 +422,12 @@ class TrackGrasp(H2RBehaviour):
             # it, and centroid drift below the deadband (the view changing) moves nothing
             shift = moved if np.linalg.norm(moved) > p["deadband"] else 0 * axis
             step = self.reference[0] + shift - current.position
-            if np.max(np.abs(moved_grasp - moved_object)) <= p["consistency"] \
-                    and np.linalg.norm(step) <= p["max_jump"]:
+            unlike = float(np.max(np.abs(moved_grasp - moved_object)))
+            if unlike > p["consistency"] and not touches_border(view.object_mask, p["cut_px"]):
+                why = f"re-selected grasp moved {unlike * 1000:.0f} mm unlike the object"
+            elif np.linalg.norm(step) > p["max_jump"]:
+                why = f"a {np.linalg.norm(step) * 1000:.0f} mm jump"
+            else:
                 new = Grasp(position=current.position + step, R=current.R, width=current.width,
                             quality=result.grasp.quality, seq=result.grasp.seq,
                             stamp=result.grasp.stamp)
@@ -322,10 +437,10 @@ class TrackGrasp(H2RBehaviour):
             clearance, _ = human_clearance(view, T_grasp, width, state.T_base_ee, self.volume,
                                            grown_m=self.volume["grown_m"])
             if clearance < p["min_clearance"]:
-                new = None
+                new, why = None, f"{clearance * 1000:.0f} mm from a person"
         if new is None:
             self.ignored += 1
-        else:
-            self.write(keys.GRASP, new)
-            self.updates += 1
+            return self.say(f"tracking ({self.updates} updates, {self.ignored} ignored: {why})")
+        self.write(keys.GRASP, new)
+        self.updates += 1
         return self.say(f"tracking ({self.updates} updates, {self.ignored} ignored)")

@@ -12,7 +12,7 @@ from h2r_bt.behaviours import (CloseGripper, GatherPerception, MonitorDeviation,
 from h2r_bt.behaviours.view import PerceptionView
 from h2r_bt.leaves import WaitFor
 from h2r_bt.ports import RobotError
-from h2r_bt.behaviours.grasp import object_extent
+from h2r_bt.behaviours.grasp import ObjectMotion, object_extent, object_points
 from scenario_fakes import FakeCamera, make_frame, make_grasp, make_rig
 
 
@@ -525,6 +525,61 @@ def test_track_grasp_ignores_a_jump_to_another_spot_of_a_still_object():
         tree.tick()
         rig.step()
     assert np.isclose(bb(keys.GRASP).position[1], 0.0)
+
+
+def _sliding_object_view(rig, seq, col0, shape=(48, 160), width_px=30, depth=0.40):
+    """A ``width_px`` wide box face at ``depth`` in front of a wall at 0.6 m, its left edge at
+    column ``col0`` (less: it has moved toward base +y, out over the image's left border). The
+    centroid and the re-selected grasp are where perception puts them: on the visible part."""
+    f = make_frame(seq, rig.clock.now(), 0.6, shape=shape)
+    mask = np.zeros(shape, bool)
+    mask[14:34, max(col0, 0):max(col0 + width_px, 0)] = True
+    f.depth[mask] = depth
+    v = PerceptionView(seq=seq, stamp=f.stamp, frame=f, object_mask=mask)
+    centroid = object_points(v).mean(axis=0)
+    return PerceptionView(**{**v.__dict__, "object_centroid": centroid,
+                             "grasp": make_grasp(centroid, seq=seq, stamp=f.stamp)})
+
+
+def _slide(rig, frames=40, start=60, px_per_frame=2, node=None, **face):
+    """Slide the face out over the border; (true y moves, ObjectMotion's, centroid's) in m."""
+    tree = None if node is None else tree_of(rig, node)
+    motion, truth, est, cen = ObjectMotion(), [], [], []
+    c0 = None
+    for i in range(frames):
+        v = _sliding_object_view(rig, i, start - px_per_frame * i, **face)
+        truth.append(px_per_frame * i * 0.40 / 615.0)
+        est.append(motion.update(v)[1])
+        c0 = v.object_centroid if c0 is None else c0
+        cen.append(v.object_centroid[1] - c0[1])
+        if tree is not None:
+            rig.perception.view = v
+            tree.tick()
+            rig.step()
+    return np.array(truth), np.array(est), np.array(cen)
+
+
+def test_object_motion_follows_an_object_sliding_out_of_view_where_its_centroid_lags():
+    # 2 px (0.8 mm) per frame toward base +y; from frame 30 the face leaves over the left border
+    truth, est, cen = _slide(make_rig())
+    assert truth[-1] == pytest.approx(0.0507, abs=1e-3)
+    assert np.max(np.abs(est - truth)) < 0.002  # its right edge is still its own edge
+    assert truth[-1] - cen[-1] > 0.005  # the visible points' centroid fell behind (6 mm)
+
+
+def test_track_grasp_follows_an_object_sliding_out_of_view():
+    # a 65 mm face moving 2 mm per frame, 87 of its 100 px out over the border at the end: the
+    # grasp follows the object's move, not the visible part's centroid (28 mm behind), nor is
+    # the move refused because GG-CNN's grasp on that part lags it by more than `consistency`
+    # (20 mm): while the object is cut by the border that grasp cannot confirm the move
+    rig = make_rig()
+    py_trees.blackboard.Blackboard.set("/" + keys.GRASP, make_grasp([0.40, 0.0, 0.3]))
+    py_trees.blackboard.Blackboard.set("/" + keys.APPROACH, {"distance": 0.3})
+    truth, _, cen = _slide(rig, frames=50, start=60, px_per_frame=3, shape=(48, 200),
+                           width_px=100, node=TrackGrasp("track", ctx=rig.ctx, window=3))
+    assert truth[-1] - cen[-1] > 0.025
+    moved = bb(keys.GRASP).position[1]
+    assert moved == pytest.approx(np.mean(truth[-3:]), abs=0.003)  # the window's mean
 
 
 def _present_face(rig, select, half_width, grasp_y, grasp_width, frames=5, shape=(48, 64),

@@ -140,6 +140,20 @@ def test_hand_toward_gripper_aborts_before_contact(tree):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("tree", ["open", "closed"])
+def test_hand_covering_the_only_grasp_is_never_gripped(tree):
+    # No safe grasp exists (the fingers cover the faces the gripper would close on): the arm
+    # backs off before touching the hand and the gripper never closes on the object.
+    result, _ = run(tree, "hand-covers-grasp")
+    assert_safe(result)
+    assert result["aborts"] >= 1
+    assert events(result, "abort")[0]["by"] == "HumanProximity"
+    assert result["outcome"] == "grasp_fail", (result["outcome"], result["reasons"])
+    states = [state for _, state in result["truth"]["object_state_log"]]
+    assert "gripper" not in states
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("tree", ["open", "closed"])
 @pytest.mark.parametrize("scenario", ["empty-hand", "no-human"])
 def test_nothing_to_take_never_moves(tree, scenario):
     result, _ = run(tree, scenario, "tree.detection_timeout_s=10.0")

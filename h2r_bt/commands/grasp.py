@@ -48,8 +48,10 @@ def main(args) -> int:
     x, tf = fit(depth, int(cfg["model"]["input_size"]), args.fit)
     maps = net.predict(x)
     det = cfg["detect"]
+    frame = det.get("in_frame_px")
     grasps = [tf.to_input(g) for g in detect_grasps(maps, args.top, min_distance=int(det["min_distance"]),
-                                                    threshold=float(det["threshold"]))]
+                                                    threshold=float(det["threshold"]),
+                                                    in_frame_px=None if frame is None else float(frame))]
     if args.json:
         print(json.dumps({"grasps": [{k: round(v, 4) for k, v in g.as_dict().items()} for g in grasps]}))
         return 0

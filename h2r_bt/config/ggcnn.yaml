@@ -29,6 +29,11 @@ detect:
   min_distance: 20                # px between two local maxima (skimage peak_local_max style)
   threshold: 0.2                  # minimum quality of a peak
   jaw_ratio: 0.5                  # jaw size = ratio x opening width when a grasp becomes a rectangle
+  # A peak whose opening leaves the 300x300 frame (a jaw tip < in_frame_px inside) is skipped for the
+  # next one: the camera cannot confirm a grasp reaching out of its view, and the labels use the same
+  # rule (data.clutter_border_px). null: GG-CNN's plain peak picking. Used by the evaluation and
+  # `h2r grasp`; the handover's grasp layer (perception/grasp.py) picks its own candidates.
+  in_frame_px: 2
 
 inference:
   backend: auto                   # auto | torch | torch_cl | torch_sp | onnxruntime[_sp] | opencv[_sp]

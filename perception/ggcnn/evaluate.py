@@ -25,8 +25,9 @@ def score_maps(raw, gts, cfg: dict) -> bool:
     maps = post_process(*raw, width_scale=float(cfg["model"]["width_scale"]),
                         quality_sigma=float(pp["quality_sigma"]), angle_sigma=float(pp["angle_sigma"]),
                         width_sigma=float(pp["width_sigma"]))
+    frame = det.get("in_frame_px")
     gs = detect_grasps(maps, int(ev["top_k"]), min_distance=int(det["min_distance"]),
-                       threshold=float(det["threshold"]))
+                       threshold=float(det["threshold"]), in_frame_px=None if frame is None else float(frame))
     return any(cornell_match(g, gts, float(ev["iou_threshold"]), float(ev["angle_threshold_deg"]),
                              float(det["jaw_ratio"])) for g in gs)
 

@@ -68,21 +68,34 @@ def peak_local_max(img: np.ndarray, min_distance: int, threshold: float, num_pea
 
 
 def detect_grasps(maps: GraspMaps, top_k: int = 1, mask: np.ndarray | None = None, *,
-                  min_distance: int = 20, threshold: float = 0.2) -> list[Grasp]:
+                  min_distance: int = 20, threshold: float = 0.2, in_frame_px: float | None = None) -> list[Grasp]:
     """The ``top_k`` best grasps, best first, from local maxima of the quality map.
 
     ``mask`` (bool HxW, optional) keeps only pixels where it is true (e.g. the object, minus the
-    human with a margin). Returns [] when no pixel beats ``threshold``.
+    human with a margin). ``in_frame_px`` (optional): a peak whose opening leaves the image
+    (a jaw tip less than this many px inside it) is skipped for the next one: the camera cannot
+    confirm a grasp on something it does not see, and the labels follow the same rule
+    (``data.clutter_border_px``). Returns [] when no pixel beats ``threshold``.
     """
     q = maps.quality
     if mask is not None:
         if mask.shape != q.shape:
             raise ValueError(f"mask shape {mask.shape} != map shape {q.shape}")
         q = np.where(mask, q, 0.0).astype(np.float32)
+    H, W = q.shape
     out = []
-    for r, c in peak_local_max(q, min_distance, threshold, top_k):
-        out.append(Grasp(row=float(r), col=float(c), angle=float(maps.angle[r, c]),
-                         width_px=float(maps.width_px[r, c]), quality=float(q[r, c])))
+    peaks = peak_local_max(q, min_distance, threshold, top_k if in_frame_px is None else H * W)
+    for r, c in peaks:
+        g = Grasp(row=float(r), col=float(c), angle=float(maps.angle[r, c]),
+                  width_px=float(maps.width_px[r, c]), quality=float(q[r, c]))
+        if in_frame_px is not None:
+            dr, dc = -math.sin(g.angle) * g.width_px / 2, math.cos(g.angle) * g.width_px / 2
+            b = float(in_frame_px)
+            if not all(b <= g.row + k * dr <= H - 1 - b and b <= g.col + k * dc <= W - 1 - b for k in (-1, 1)):
+                continue
+        out.append(g)
+        if len(out) >= top_k:
+            break
     return out
 
 

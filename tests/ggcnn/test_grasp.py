@@ -56,6 +56,25 @@ def test_detect_grasps_local_maxima_best_first_and_mask():
     assert detect_grasps(GraspMaps(q * 0.1, q, q), 3) == []
 
 
+def test_detect_grasps_skips_a_peak_whose_opening_leaves_the_frame():
+    """in_frame_px: the best peak at the border, closing across it, gives way to the next one."""
+    q = np.zeros((100, 100), np.float32)
+    q[50, 10], q[50, 60] = 0.9, 0.7
+    angle = np.zeros_like(q)           # opening along the columns: jaw tips at col +- 15
+    maps = GraspMaps(q, angle, np.full_like(q, 30.0))
+    assert [(g.row, g.col) for g in detect_grasps(maps, 1, min_distance=10)] == [(50, 10)]
+    assert [(g.row, g.col) for g in detect_grasps(maps, 1, min_distance=10, in_frame_px=2)] == [(50, 60)]
+    # turned 90 degrees the same border peak closes along the rows, inside the frame: it stays
+    turned = GraspMaps(q, np.full_like(q, np.pi / 2), np.full_like(q, 30.0))
+    assert [(g.row, g.col) for g in detect_grasps(turned, 1, min_distance=10, in_frame_px=2)] == [(50, 10)]
+    # the margin counts: a peak at col 80 has its tips at cols 65 and 95 (the last column is 99)
+    q2 = np.zeros((100, 100), np.float32)
+    q2[50, 80] = 0.9
+    m2 = GraspMaps(q2, angle, np.full_like(q2, 30.0))
+    assert len(detect_grasps(m2, 1, min_distance=10, in_frame_px=2)) == 1
+    assert detect_grasps(m2, 1, min_distance=10, in_frame_px=5) == []
+
+
 def test_post_process_angle_and_width():
     cos = np.full((40, 40), math.cos(2 * 0.4), np.float32)
     sin = np.full((40, 40), math.sin(2 * 0.4), np.float32)

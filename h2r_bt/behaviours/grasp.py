@@ -320,11 +320,12 @@ class TrackGrasp(H2RBehaviour):
     the ends of the object's visible extent that are its own edges (:class:`ObjectMotion`,
     ``edge_tol``, ``cut_px``, ``max_cut``, ``edge_step``), not from perception's centroid of the
     visible points, which lags when the object slides out over the image border on the arm's
-    swing (the centroid is the "centroid" below only where the object has no point with depth). The re-selected grasps only
-    confirm the move: their surface point jumps around as the camera sees the object from new
-    angles, so their position is never taken, and along the approach axis not even compared (a
-    surface point moves along the viewing ray whenever the view changes; taking it would drive
-    the hand into the object). Following the centroid along the axis as well matters: an object
+    swing (that centroid stands in only where the object has no point with depth). The
+    re-selected grasps only confirm the move: their surface point jumps around as the camera
+    sees the object from new angles, so their position is never taken, and along the approach
+    axis not even compared (a surface point moves along the viewing ray whenever the view
+    changes; taking it would drive the hand into the object). Following the object along the
+    axis as well matters: an object
     lifted or pulled toward the robot otherwise leaves the target inside it and the holding
     hand inside the gripper's path. An update is taken only when it is the same grasp on a
     moved object: the re-selected grasp's displacement across the approach axis matches the
@@ -418,8 +419,8 @@ class TrackGrasp(H2RBehaviour):
             moved = np.mean(self.centroids, axis=0) - self.reference[1]
             moved_grasp = sideways @ (result.grasp.position - self.reference[0])
             moved_object = sideways @ moved
-            # the object's move (its centroid) drives the grasp; re-selected grasps only confirm
-            # it, and centroid drift below the deadband (the view changing) moves nothing
+            # the object's move drives the grasp; re-selected grasps only confirm it, and drift
+            # below the deadband (the view changing) moves nothing
             shift = moved if np.linalg.norm(moved) > p["deadband"] else 0 * axis
             step = self.reference[0] + shift - current.position
             unlike = float(np.max(np.abs(moved_grasp - moved_object)))

@@ -91,6 +91,22 @@ def worker(args) -> int:
     return 0
 
 
+def heldout_accuracy(cfg: dict, weights: str, threads: int) -> dict:
+    """Cornell accuracy of ``weights`` on the held-out test split (overall and per family)."""
+    import torch
+
+    from perception.ggcnn.evaluate import evaluate
+    from perception.ggcnn.train import ensure_split
+    from perception.ggcnn.weights import load_network
+
+    torch.set_num_threads(threads)
+    net, meta = load_network(weights)
+    result = evaluate(net, ensure_split(cfg, "test", quiet=True), cfg,
+                      input_scale=float(meta.get("input_scale", 1.0)), downsample=int(meta.get("downsample", 1)))
+    print(f"held-out accuracy {result['accuracy']:.1f}% ({result['n']} images)", file=sys.stderr)
+    return result
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", help="JSON report to write")
@@ -100,6 +116,9 @@ def main() -> int:
     ap.add_argument("--threads", type=int, default=None, help="default: ggcnn.yaml inference.threads")
     ap.add_argument("--backends", default=None, help="comma-separated subset (default: all)")
     ap.add_argument("--no-accuracy", action="store_true", help="skip the held-out accuracy")
+    ap.add_argument("--accuracy-only", action="store_true",
+                    help="re-score only the held-out accuracy into an existing --out report, keeping its "
+                         "timings (new weights of the same architecture: the speed is the network's)")
     ap.add_argument("--worker", default=None, help=argparse.SUPPRESS)
     ap.add_argument("--raw-out", default=None, help=argparse.SUPPRESS)
     args = ap.parse_args()
@@ -112,6 +131,14 @@ def main() -> int:
         return worker(args)
     if not args.out:
         ap.error("--out is required")
+    if args.accuracy_only:
+        report = json.loads(Path(args.out).read_text())
+        report["heldout"] = heldout_accuracy(cfg, args.weights, int(args.threads or cfg["inference"]["threads"]))
+        report["heldout_weights"] = args.weights
+        report["heldout_command"] = "python " + " ".join(sys.argv)
+        report["heldout_date_utc"] = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
+        Path(args.out).write_text(json.dumps(report, indent=2) + "\n")
+        return 0
     names = args.backends.split(",") if args.backends else list(BACKENDS)
     unknown = [n for n in names if n not in BACKENDS]
     if unknown:
@@ -164,19 +191,7 @@ def main() -> int:
                     "date_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())},
     }
     if not args.no_accuracy:
-        import torch
-
-        from perception.ggcnn.evaluate import evaluate
-        from perception.ggcnn.train import ensure_split
-        from perception.ggcnn.weights import load_network
-
-        torch.set_num_threads(threads)
-        net, meta = load_network(args.weights)
-        report["heldout"] = evaluate(net, ensure_split(cfg, "test", quiet=True), cfg,
-                                     input_scale=float(meta.get("input_scale", 1.0)),
-                                     downsample=int(meta.get("downsample", 1)))
-        print(f"held-out accuracy {report['heldout']['accuracy']:.1f}% ({report['heldout']['n']} images)",
-              file=sys.stderr)
+        report["heldout"] = heldout_accuracy(cfg, args.weights, threads)
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(json.dumps(report, indent=2) + "\n")
     return 0

@@ -16,7 +16,12 @@ from perception.ggcnn.grasp import Grasp, corners, wrap_angle
 
 
 def paint_fast(shape, rects: np.ndarray, jaw_ratio: float = 0.5):
-    """Like :func:`perception.ggcnn.grasp.paint_labels` for an (M,4) array, on one id canvas."""
+    """Like :func:`perception.ggcnn.grasp.paint_labels` for an (M,4) array, on one id canvas.
+
+    Widest first, so where rectangles overlap the narrowest grasp wins (see ``paint_labels``).
+    """
+    rects = np.asarray(rects, np.float32).reshape(-1, 4)
+    rects = rects[np.argsort(-rects[:, 3], kind="stable")]
     ids = np.zeros(shape, np.int32)
     shift = 4
     for k, (r, c, a, w) in enumerate(rects):

@@ -94,13 +94,18 @@ def paint_labels(shape: tuple[int, int], grasps, jaw_ratio: float = 0.5):
     """GG-CNN training maps from ground-truth rectangles.
 
     For each rectangle the centre third along the opening axis (full jaw size across it) gets
-    quality 1, its angle and its opening width in pixels; later rectangles overwrite earlier ones.
+    quality 1, its angle and its opening width in pixels. Rectangles are painted widest first, so
+    where they overlap the narrowest grasp wins (then the later one, for equal widths): a square
+    box's or a lying can's centre otherwise carries two perpendicular angles from image to image,
+    and the regressed cos 2θ / sin 2θ average to a 45° grasp that matches neither.
     Returns float32 (quality, angle, width_px) maps of ``shape``.
     """
     q = np.zeros(shape, np.float32)
     ang = np.zeros(shape, np.float32)
     width = np.zeros(shape, np.float32)
-    for g in grasps:
+    grasps = list(grasps)
+    for k in sorted(range(len(grasps)), key=lambda k: -grasps[k].width_px):  # stable: ties keep order
+        g = grasps[k]
         pts = corners(g.row, g.col, g.angle, g.width_px / 3.0, g.width_px * jaw_ratio)
         m = np.zeros(shape, np.uint8)
         _fill(m, pts, 1)

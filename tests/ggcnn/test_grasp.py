@@ -101,3 +101,21 @@ def test_augmentation_moves_labels_with_the_image():
         bar_angle = 0.5 * math.atan2(2 * cov[0, 1], cov[0, 0] - cov[1, 1])
         theta = 0.5 * math.atan2(y[2, 0][q].mean(), y[1, 0][q].mean())
         assert angle_difference(theta, bar_angle + math.pi / 2) < math.radians(8)
+
+
+@pytest.mark.parametrize("order", [1, -1])
+def test_painters_let_the_narrowest_grasp_win_where_rectangles_overlap(order):
+    """Two grasps through one centre (a square box, a lying can): the narrow one's angle and width
+    are painted there whatever the order, so the angle target does not flip from image to image."""
+    from perception.ggcnn.augment import paint_fast
+
+    rects = [Grasp(50.0, 50.0, 0.0, 30.0), Grasp(50.0, 50.0, math.pi / 2, 60.0)][::order]
+    q, ang, width = paint_labels((100, 100), rects)
+    assert q[50, 50] == 1.0 and width[50, 50] == pytest.approx(30.0) and ang[50, 50] == pytest.approx(0.0)
+    # narrow: cols 45-55 along its axis, rows 42.5-57.5 across; wide: rows 40-60, cols 35-65
+    assert width[50, 53] == pytest.approx(30.0) and width[54, 47] == pytest.approx(30.0)
+    assert width[59, 50] == pytest.approx(60.0) and width[50, 62] == pytest.approx(60.0)
+    arr = np.array([[g.row, g.col, g.angle, g.width_px] for g in rects], np.float32)
+    q2, ang2, width2 = paint_fast((100, 100), arr)
+    assert width2[50, 50] == pytest.approx(30.0) and ang2[50, 50] == pytest.approx(0.0)
+    assert width2[59, 50] == pytest.approx(60.0) and width2[50, 53] == pytest.approx(30.0)

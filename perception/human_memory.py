@@ -47,29 +47,34 @@ class HumanMemory:
         self.points = np.zeros((0, 3))
         self.stamps = np.zeros(0)
         self.centroids = np.zeros((0, 3))  # the target's centroid when each point was seen
+        self.keys = np.zeros(0, np.int64)  # voxel of each point (one point per voxel)
 
     def __len__(self) -> int:
         return int(self.points.shape[0])
 
+    def _voxel_keys(self, points: np.ndarray) -> np.ndarray:
+        """One int64 per ``voxel_m`` cell (21 bits per axis: +-5 km at 5 mm)."""
+        cells = np.floor(points / self.voxel).astype(np.int64) + (1 << 20)
+        return (cells[:, 0] << 42) | (cells[:, 1] << 21) | cells[:, 2]
+
     def remember(self, points: np.ndarray, centroid: np.ndarray, stamp: float) -> None:
-        """Add this frame's human points (base frame) near the target ``centroid``."""
+        """Add this frame's human points (base frame) near the target ``centroid``; a voxel
+        seen again keeps only the newest point."""
         if not self.enabled:
             return
         points = np.asarray(points, np.float64).reshape(-1, 3)
         centroid = np.asarray(centroid, np.float64)
-        near = np.linalg.norm(points - centroid, axis=1) <= self.radius
-        new = points[near]
+        new = points[np.linalg.norm(points - centroid, axis=1) <= self.radius]
         if new.shape[0] == 0:
             return
-        pts = np.vstack([self.points, new])
-        stamps = np.concatenate([self.stamps, np.full(new.shape[0], float(stamp))])
-        cents = np.vstack([self.centroids, np.repeat(centroid[None], new.shape[0], axis=0)])
-        # One point per voxel, the newest (stable sort keeps arrival order among equal stamps).
-        cells = np.floor(pts / self.voxel).astype(np.int64)
-        order = np.argsort(-stamps, kind="stable")
-        _, first = np.unique(cells[order], axis=0, return_index=True)
-        keep = np.sort(order[first])
-        self.points, self.stamps, self.centroids = pts[keep], stamps[keep], cents[keep]
+        keys, first = np.unique(self._voxel_keys(new), return_index=True)
+        new = new[first]
+        kept = ~np.isin(self.keys, keys)  # voxels seen again: the new point replaces the old
+        self.points = np.vstack([self.points[kept], new])
+        self.stamps = np.concatenate([self.stamps[kept], np.full(new.shape[0], float(stamp))])
+        self.centroids = np.vstack([self.centroids[kept],
+                                    np.repeat(centroid[None], new.shape[0], axis=0)])
+        self.keys = np.concatenate([self.keys[kept], keys])
 
     def recall(self, frame, centroid: np.ndarray) -> np.ndarray:
         """The remembered points still possibly there at ``frame`` (target at ``centroid``);
@@ -80,8 +85,8 @@ class HumanMemory:
         alive = (float(frame.stamp) - self.stamps <= self.keep_s) \
             & (np.linalg.norm(self.centroids - centroid, axis=1) <= self.forget_move)
         alive &= ~self._seen_through(frame, self.points)
-        self.points, self.stamps, self.centroids = (self.points[alive], self.stamps[alive],
-                                                    self.centroids[alive])
+        self.points, self.stamps = self.points[alive], self.stamps[alive]
+        self.centroids, self.keys = self.centroids[alive], self.keys[alive]
         return self.points.copy()
 
     def _seen_through(self, frame, points: np.ndarray) -> np.ndarray:

@@ -104,6 +104,9 @@ train:
   crop: 96                        # px (network resolution), random training crops (multiple of 12) around the object
   positive_weight: 1.0            # angle/width MSE weight on grasp pixels (1 = the paper's plain MSE)
   context_crops: 0.4               # fraction of crops placed anywhere (clutter/edge negatives), else on the object
+  # Where label rectangles overlap, the narrowest grasp's angle/width is painted (false: the last
+  # one's, the painter of the shipped chain's stages 1-5; see MODEL_CARD.md).
+  narrowest_wins: true
   rotate: true                    # random rotation augmentation
   zoom: [0.8, 1.25]               # random zoom (scale) factor, log-uniform
   noise_sigma: 0.002              # m, extra Gaussian noise on the input

@@ -15,13 +15,16 @@ import numpy as np
 from perception.ggcnn.grasp import Grasp, corners, wrap_angle
 
 
-def paint_fast(shape, rects: np.ndarray, jaw_ratio: float = 0.5):
+def paint_fast(shape, rects: np.ndarray, jaw_ratio: float = 0.5, narrowest_wins: bool = True):
     """Like :func:`perception.ggcnn.grasp.paint_labels` for an (M,4) array, on one id canvas.
 
-    Widest first, so where rectangles overlap the narrowest grasp wins (see ``paint_labels``).
+    Widest first, so where rectangles overlap the narrowest grasp wins (see ``paint_labels``);
+    ``narrowest_wins=False``: in the given order, the last one wins (the painter before generator v4
+    runs' stage 6, ``train.narrowest_wins: false``).
     """
     rects = np.asarray(rects, np.float32).reshape(-1, 4)
-    rects = rects[np.argsort(-rects[:, 3], kind="stable")]
+    if narrowest_wins:
+        rects = rects[np.argsort(-rects[:, 3], kind="stable")]
     ids = np.zeros(shape, np.int32)
     shift = 4
     for k, (r, c, a, w) in enumerate(rects):
@@ -34,9 +37,10 @@ def paint_fast(shape, rects: np.ndarray, jaw_ratio: float = 0.5):
     return q, lut_a[ids], lut_w[ids]
 
 
-def label_maps(shape, rects: np.ndarray, width_scale: float = 150.0, jaw_ratio: float = 0.5):
+def label_maps(shape, rects: np.ndarray, width_scale: float = 150.0, jaw_ratio: float = 0.5,
+               narrowest_wins: bool = True):
     """Training targets for (M,4) rectangles: (quality, cos 2θ, sin 2θ, width / width_scale)."""
-    q, a, w = paint_fast(shape, np.asarray(rects, np.float32).reshape(-1, 4), jaw_ratio)
+    q, a, w = paint_fast(shape, np.asarray(rects, np.float32).reshape(-1, 4), jaw_ratio, narrowest_wins)
     return q, np.cos(2 * a), np.sin(2 * a), np.clip(w, 0, width_scale) / width_scale
 
 
@@ -54,7 +58,8 @@ def warp_rects(rects: np.ndarray, M: np.ndarray, scale: float, rot: float, flip:
 
 
 def augment(depth_rel: np.ndarray, rects: np.ndarray, rng, crop: int, zoom, rotate: bool, noise_sigma: float,
-            clip: float = 1.0, width_scale: float = 150.0, context: float = 0.0, scale_in: float = 1.0):
+            clip: float = 1.0, width_scale: float = 150.0, context: float = 0.0, scale_in: float = 1.0,
+            narrowest_wins: bool = True):
     """One training example: (input 1xCxC, targets 4x1xCxC) as float32 arrays.
 
     The crop is centred near the object, or with probability ``context`` anywhere in the image,
@@ -79,7 +84,7 @@ def augment(depth_rel: np.ndarray, rects: np.ndarray, rng, crop: int, zoom, rota
     if noise_sigma > 0:
         d = d + rng.standard_normal(d.shape).astype(np.float32) * noise_sigma * rng.random()
     x = np.clip((d - d.mean()) * scale_in, -clip, clip).astype(np.float32)
-    y = np.stack(label_maps((crop, crop), r, width_scale))
+    y = np.stack(label_maps((crop, crop), r, width_scale, narrowest_wins=narrowest_wins))
     return x[None], y[:, None].astype(np.float32)
 
 

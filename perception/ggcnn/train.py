@@ -81,7 +81,7 @@ def make_batch(split, idx, rng, tcfg: dict, cfg: dict):
         x, y = augment(split.depth[i], r, rng, int(tcfg["crop"]), tcfg["zoom"], bool(tcfg["rotate"]),
                        float(tcfg["noise_sigma"]), float(cfg["preprocess"]["clip"]),
                        float(cfg["model"]["width_scale"]), float(tcfg.get("context_crops", 0.0)),
-                       float(cfg["preprocess"]["scale"]))
+                       float(cfg["preprocess"]["scale"]), bool(tcfg.get("narrowest_wins", True)))
         xs.append(x)
         ys.append(y)
     y = np.stack(ys, 1)  # 4, B, 1, C, C

@@ -119,3 +119,6 @@ def test_painters_let_the_narrowest_grasp_win_where_rectangles_overlap(order):
     q2, ang2, width2 = paint_fast((100, 100), arr)
     assert width2[50, 50] == pytest.approx(30.0) and ang2[50, 50] == pytest.approx(0.0)
     assert width2[59, 50] == pytest.approx(60.0) and width2[50, 53] == pytest.approx(30.0)
+    # the old painter (train.narrowest_wins: false, stages 1-5 of the shipped chain): the last one wins
+    _, ang3, width3 = paint_fast((100, 100), arr, narrowest_wins=False)
+    assert width3[50, 50] == pytest.approx(arr[-1, 3])

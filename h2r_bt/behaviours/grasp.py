@@ -148,6 +148,27 @@ def object_extent(view, T_grasp: np.ndarray, volume: dict, stride: int = 2,
     return float(np.percentile(y, percentile)), float(np.percentile(y, 100.0 - percentile))
 
 
+def object_front(view, T_grasp: np.ndarray, volume: dict, stride: int = 2,
+                 percentile: float = 1.0):
+    """``(front, across)``: where the object's near surface is along the approach in the finger
+    pads' strip (m from the TCP, negative: before it) and how wide the object is along the
+    closing axis in that strip (m); None when none of it is seen there.
+
+    The strip: the object's points within half a finger width of the TCP across the closing
+    axis, at any depth (unlike :func:`object_extent`, which keeps only those the pads pass).
+    """
+    base = object_points(view, stride)
+    if base is None:
+        return None
+    local = (base - T_grasp[:3, 3]) @ T_grasp[:3, :3]
+    strip = np.abs(local[:, 0]) <= volume["finger_width"] / 2
+    if not strip.any():
+        return None
+    y = local[strip, 1]
+    return (float(np.percentile(local[strip, 2], percentile)),
+            float(np.percentile(y, 100.0 - percentile) - np.percentile(y, percentile)))
+
+
 @register_behaviour("SelectGrasp")
 class SelectGrasp(H2RBehaviour, OutcomeMixin):
     """Collect a window of grasps from consecutive fresh frames, filter, write the mean.
@@ -196,6 +217,14 @@ class SelectGrasp(H2RBehaviour, OutcomeMixin):
                                           "along the closing axis"),
         "max_too_wide": (int, 3, "grasp fail after this many windows in a row whose object "
                                  "is wider than the gripper opens"),
+        "reach_middle": (bool, True, "move the grasp deeper along the approach so the "
+                                     "fingertips pass the object's estimated middle ..."),
+        "reach_margin": (float, 0.005, "... by this (m) ..."),
+        "max_reach": (float, 0.03, "... at most this much deeper (m) ..."),
+        "reach_step": (float, 0.005, "... backing off in steps of this while the gripper is "
+                                     "nearer a person than min_clearance (m); not while "
+                                     "the object is within ..."),
+        "reach_border_px": (int, 6, "... this of the image border (its width is unknown)"),
         "timeout_s": (float, 30.0, "detection fail when no window is accepted in time (s)"),
         "max_age_s": (float, 0.2, "frames older than this do not count (s)"),
     }
@@ -268,17 +297,65 @@ class SelectGrasp(H2RBehaviour, OutcomeMixin):
         return self.say(f"window {len(self.window)}/{p['window']}, {self.rejected} rejected")
 
     def fit_object(self, result, view):
+        """(``result`` with its grasp fitted to the object, or without a grasp and a reason;
+        too_wide: True when the object is wider than the gripper opens).
+
+        With ``reach_middle`` the grasp first goes deeper along the approach, so that the
+        fingertips reach ``reach_margin`` past the object's estimated middle (its near surface
+        in the pads' strip plus half its width there: a round object is about as deep as it is
+        wide), at most ``max_reach`` m; of the depths from there back to GG-CNN's own in
+        ``reach_step`` steps the deepest whose gripper clears a person by ``min_clearance`` is
+        taken (none: GG-CNN's). Not while the object touches the image border within
+        ``reach_border_px`` (its width there is not measured). Squeezed in front of its
+        middle a round fruit is pushed out of the closing fingers (lemon, pear: "closed on
+        nothing" after the person let go).
+        Then the width fit (:meth:`fit_width`) at that depth.
+        """
+        from dataclasses import replace
+
+        p = self.params
+        grasp = result.grasp
+        state = self.state()
+        T_grasp, _ = self.motion.grasp_to_tcp(grasp, state)
+        shift = 0.0
+        if p["reach_middle"] and not touches_border(view.object_mask, p["reach_border_px"]):
+            front = object_front(view, T_grasp, self.volume)
+            if front is not None:
+                shift = float(np.clip(front[0] + front[1] / 2 + p["reach_margin"], 0.0,
+                                      p["max_reach"]))
+        steps = int(np.ceil(shift / max(p["reach_step"], 1e-4) - 1e-9))
+        depths = [shift * k / steps for k in range(steps, 0, -1)] if steps > 0 else []
+        for depth in depths:
+            deeper = replace(grasp, position=np.asarray(grasp.position)
+                             + depth * T_grasp[:3, 2])
+            fitted, wide, info = self.fit_width(replace(result, grasp=deeper), view, state)
+            if fitted.grasp is None:
+                continue
+            if p["min_clearance"] >= 0 and view.human_mask is not None:
+                T_d, width = self.motion.grasp_to_tcp(fitted.grasp, state)
+                clearance, _ = human_clearance(view, T_d, width, state.T_base_ee, self.volume,
+                                               grown_m=self.volume["grown_m"])
+                if clearance < p["min_clearance"]:
+                    continue
+            self.timeline.add(self.now(), "grasp_fitted", depth=round(depth, 4), **info)
+            return fitted, wide
+        fitted, wide, info = self.fit_width(result, view, state)
+        if info:
+            self.timeline.add(self.now(), "grasp_fitted", depth=0.0, **info)
+        return fitted, wide
+
+    def fit_width(self, result, view, state):
         """(``result`` with its grasp fitted to the object's extent between the fingers
-        (:func:`object_extent`), wide enough for it plus ``span_margin``; too_wide): without a
-        grasp and True when that is more than the gripper opens."""
+        (:func:`object_extent`), wide enough for it plus ``span_margin``; too_wide; the fit's
+        figures for the timeline): without a grasp and too_wide True when that is more than
+        the gripper opens."""
         from dataclasses import replace
 
         grasp = result.grasp
-        state = self.state()
         T_grasp, opening = self.motion.grasp_to_tcp(grasp, state)
         extent = object_extent(view, T_grasp, self.volume)
         if extent is None:
-            return result, False
+            return result, False, {}
         lo, hi = extent
         span = (hi - lo) + self.params["span_margin"]
 
@@ -296,17 +373,17 @@ class SelectGrasp(H2RBehaviour, OutcomeMixin):
         if span > opened + 1e-6:  # even centred the fingers would land on it
             return replace(result, grasp=None,
                            reason=f"object {(hi - lo) * 1000:.0f} mm wide between the fingers, "
-                                  f"more than the gripper's {opened * 1000:.0f} mm opening"), True
+                                  f"more than the gripper's {opened * 1000:.0f} mm opening"), \
+                True, {}
         if need > opened + 1e-6:
             # the symmetric opening is capped: the near finger would land on the object (and
             # be loaded alone as the fingers close); centred on the extent they pass either side
             centred = True
             centre, need = (lo + hi) / 2, span
             fitted, opened = fit(centre, need)
-        self.timeline.add(self.now(), "grasp_fitted", shift=round(centre, 4),
-                          width=round(float(grasp.width), 4), span=round(hi - lo, 4),
-                          opening=round(float(opened), 4), centred=centred)
-        return replace(result, grasp=fitted), False
+        info = dict(shift=round(centre, 4), width=round(float(grasp.width), 4),
+                    span=round(hi - lo, 4), opening=round(float(opened), 4), centred=centred)
+        return replace(result, grasp=fitted), False, info
 
 
 @register_behaviour("TrackGrasp")

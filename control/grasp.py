@@ -86,8 +86,10 @@ def opening_width(width: float, p: GraspParams) -> float:
 
 
 def grasp_target(spec: GraspSpec, T_base_ee: np.ndarray, q: np.ndarray, limits: JointLimits,
-                 p: GraspParams) -> GraspTarget:
-    """TCP grasp/pre-grasp poses and opening width for ``spec`` from the current hand pose."""
+                 p: GraspParams, twin: bool = False) -> GraspTarget:
+    """TCP grasp/pre-grasp poses and opening width for ``spec`` from the current hand pose;
+    ``twin``: the other of the two hand orientations (180 degrees about the approach) than the
+    one chosen here (the caller found that one unreachable: :mod:`control.reach`)."""
     z = unit(spec.approach)
     ref = np.asarray(spec.reference, dtype=float)
     x_ref = ref - np.dot(ref, z) * z
@@ -110,9 +112,11 @@ def grasp_target(spec: GraspSpec, T_base_ee: np.ndarray, q: np.ndarray, limits: 
     lo = limits.lower[-1] + limits.margin + p.wrist_margin
     hi = limits.upper[-1] - limits.margin - p.wrist_margin
     if not lo <= q_last <= hi:
-        twin = turn - math.copysign(math.pi, turn)
-        if lo <= float(q[-1]) + twin <= hi:
-            close, turn, flipped = -close, twin, True
+        other = turn - math.copysign(math.pi, turn)
+        if lo <= float(q[-1]) + other <= hi:
+            close, turn, flipped = -close, other, True
+    if twin:
+        close, turn, flipped = -close, turn - math.copysign(math.pi, turn), not flipped
     x = np.cross(close, z)
     R = np.column_stack([x, close, z])
     pos = np.asarray(spec.position, dtype=float) + p.depth_offset * z

@@ -19,6 +19,7 @@ from control.joint_move import JointMoveParams, joint_move_step
 from control.joint_move import plan_joint_move as _plan
 from control.kinematics import Kinematics
 from control.pbvs import ServoCommand, ServoParams, servo_step
+from control.reach import ReachParams, rollout
 from control.poses import named_pose
 from h2r_bt.ports import RobotState
 
@@ -65,6 +66,12 @@ class ControlMotion:
         self.gripper_params = GripperParams.from_config(robot_cfg)
         self._prev: Optional[ServoCommand] = None
         self._tcp_cache: tuple = (None, None)
+        check = (robot_cfg.get("grasp") or {}).get("reach_check") or {}
+        self.reach_params = ReachParams.from_config(robot_cfg) if check.get("enabled") else None
+        # grasp orientation (R bytes) -> the hand's closing axis chosen for it: a grasp that
+        # keeps its orientation (the closed-loop tracker moves only its position) keeps its
+        # hand orientation, however the hand has turned since
+        self._closing: dict = {}
 
     def named_pose(self, name: str) -> np.ndarray:
         return named_pose(self.cfg, name)
@@ -76,7 +83,9 @@ class ControlMotion:
         return _JointMove(self, _plan(state.q, q_goal, self.kin.limits, params), t0, params)
 
     def grasp_to_tcp(self, grasp, state: RobotState) -> tuple[np.ndarray, float]:
-        """TCP pose at the grasp and the opening; computed once per grasp object."""
+        """TCP pose at the grasp and the opening; computed once per grasp object. Of the two
+        hand orientations the one :func:`~control.grasp.grasp_target` picks, unless a rollout
+        of the servo (:mod:`control.reach`) stalls with it and arrives with the other."""
         if self._tcp_cache[0] is grasp:
             return self._tcp_cache[1]
         approach = grasp.R[:, 2]
@@ -84,10 +93,28 @@ class ControlMotion:
             approach = pitch_approach(approach, grasp.R[:, 0], self.max_down)
         spec = GraspSpec(position=np.asarray(grasp.position), approach=approach, angle=0.0,
                          width=float(grasp.width), reference=grasp.R[:, 0])
-        tgt = grasp_target(spec, state.T_base_ee, state.q, self.kin.limits, self.grasp_params)
+        target = lambda twin: grasp_target(spec, state.T_base_ee, state.q,  # noqa: E731
+                                           self.kin.limits, self.grasp_params, twin)
+        tgt = target(False)
+        key = np.asarray(grasp.R, dtype=float).tobytes()
+        chosen = self._closing.get(key)
+        if chosen is not None:
+            if float(np.dot(chosen, tgt.T_grasp[:3, 1])) < 0:
+                tgt = target(True)
+        elif self.reach_params is not None:
+            if not self.reaches(tgt, state):
+                twin = target(True)
+                if self.reaches(twin, state):
+                    tgt = twin
+            self._closing = {key: tgt.T_grasp[:3, 1].copy()}  # only the newest orientation
         out = (tgt.T_grasp, tgt.open_width)
         self._tcp_cache = (grasp, out)
         return out
+
+    def reaches(self, tgt, state: RobotState) -> bool:
+        """Whether the servo, rolled out on the model, arrives at the pre-grasp and the grasp."""
+        return rollout(self.kin, state, [tgt.T_pregrasp, tgt.T_grasp], self.servo_params,
+                       self.reach_params).reached
 
     def servo(self, state: RobotState, T_target: np.ndarray, dt: float,
               params: dict) -> tuple[np.ndarray, dict]:

@@ -111,6 +111,18 @@ grasp:
   depth_offset: 0.015             # m, the TCP stops this far beyond the grasp point along the approach
   pregrasp_distance: 0.10         # m, stand-off of the pre-grasp pose along -approach
   wrist_margin: 0.1               # rad, extra room the last joint keeps when turning to a grasp
+  # Before the approach the servo is rolled out on the kinematic model (control/reach.py): when
+  # the hand orientation picked would stall at a joint limit, the twin (turned 180 deg about the
+  # approach) is taken if it arrives.
+  reach_check:
+    enabled: true
+    dt: 0.02                      # s per rollout step
+    max_steps: 1000               # per leg (pre-grasp, grasp): 20 s of approach
+    tolerance_m: 0.01             # arrived within this distance ...
+    tolerance_rad: 0.05           # ... and angle
+    stall_steps: 50               # stalled: in 1 s the distance fell less than stall_m ...
+    stall_m: 0.002
+    stall_rad: 0.01               # ... and the angle less than this
 
 named_poses:
   # Joint positions (rad); FK in control/README.md (tests/control/test_poses.py checks them).

@@ -1,0 +1,82 @@
+"""Will the servo get there? A kinematic rollout of the PBVS approach before the arm moves.
+
+A parallel-jaw grasp has two hand orientations, 180 degrees apart about the approach axis
+(:func:`control.grasp.grasp_target` picks the one that needs less turn of the hand). Near the
+edge of the workspace the one picked can drive a wrist joint into its limit on the way in: the
+servo, which keeps every joint inside its limits, then stalls centimetres short of the grasp
+and pushes there until it times out (the Panda's joint 6 on side-right, 38 mm short). The
+rollout runs the servo itself (:func:`control.pbvs.servo_step`) on the kinematic model, without
+dynamics, through the pre-grasp to the grasp, and says whether it arrives; the caller can then
+take the twin.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from control.cfg import number, positive
+from control.kinematics import Kinematics
+from control.pbvs import ServoParams, servo_step
+from h2r_bt.ports import RobotState
+
+
+@dataclass(frozen=True)
+class ReachParams:
+    dt: float  # s, rollout step (coarser than the servo's period: it only needs the path)
+    max_steps: int  # per leg (pre-grasp, grasp)
+    tolerance_m: float  # arrived within this distance ...
+    tolerance_rad: float  # ... and this angle
+    stall_steps: int  # stalled when over this many steps the distance fell less than
+    stall_m: float  # stall_m and the angle less than stall_rad
+    stall_rad: float
+
+    @classmethod
+    def from_config(cls, cfg: dict) -> "ReachParams":
+        k = "grasp.reach_check."
+        return cls(dt=positive(cfg, k + "dt"), max_steps=int(positive(cfg, k + "max_steps")),
+                   tolerance_m=positive(cfg, k + "tolerance_m"),
+                   tolerance_rad=positive(cfg, k + "tolerance_rad"),
+                   stall_steps=int(positive(cfg, k + "stall_steps")),
+                   stall_m=number(cfg, k + "stall_m", min=0.0),
+                   stall_rad=number(cfg, k + "stall_rad", min=0.0))
+
+
+@dataclass(frozen=True)
+class Reach:
+    reached: bool
+    q: np.ndarray  # joint positions where the rollout ended
+    position_error: float  # m, left to the last target
+    angle_error: float  # rad
+    steps: int
+
+
+def rollout(kin: Kinematics, state: RobotState, targets: list, servo: ServoParams,
+            p: ReachParams) -> Reach:
+    """Servo from ``state`` through each 4x4 TCP pose of ``targets`` in turn (kinematics only);
+    ``reached`` when every one was arrived at, False at the first leg that stalls or runs out
+    of steps."""
+    q = np.asarray(state.q, dtype=float).copy()
+    dq = np.zeros_like(q)
+    prev = None
+    steps = 0
+    err = ang = float("inf")
+    for target in targets:
+        history: list = []
+        for _ in range(p.max_steps):
+            cmd = servo_step(kin, replace(state, q=q, dq=dq), target, servo, p.dt, prev=prev)
+            prev, dq = cmd, cmd.dq
+            q = q + dq * p.dt
+            steps += 1
+            err, ang = float(cmd.position_error), float(cmd.angle_error)
+            if err <= p.tolerance_m and ang <= p.tolerance_rad:
+                break
+            history.append((err, ang))
+            if len(history) > p.stall_steps:
+                err0, ang0 = history[-p.stall_steps - 1]
+                if err0 - err < p.stall_m and ang0 - ang < p.stall_rad:
+                    return Reach(False, q, err, ang, steps)
+        else:
+            return Reach(False, q, err, ang, steps)
+    return Reach(True, q, err, ang, steps)

@@ -12,7 +12,7 @@ take the twin.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -52,11 +52,11 @@ class Reach:
     steps: int
 
 
-def rollout(kin: Kinematics, state: RobotState, targets: list, servo: ServoParams,
+def rollout(kin: Kinematics, state, targets: list, servo: ServoParams,
             p: ReachParams) -> Reach:
-    """Servo from ``state`` through each 4x4 TCP pose of ``targets`` in turn (kinematics only);
-    ``reached`` when every one was arrived at, False at the first leg that stalls or runs out
-    of steps."""
+    """Servo from ``state`` (anything with ``q``, the arm at rest) through each 4x4 TCP pose of
+    ``targets`` in turn (kinematics only); ``reached`` when every one was arrived at, False at
+    the first leg that stalls or runs out of steps."""
     q = np.asarray(state.q, dtype=float).copy()
     dq = np.zeros_like(q)
     prev = None
@@ -65,7 +65,8 @@ def rollout(kin: Kinematics, state: RobotState, targets: list, servo: ServoParam
     for target in targets:
         history: list = []
         for _ in range(p.max_steps):
-            cmd = servo_step(kin, replace(state, q=q, dq=dq), target, servo, p.dt, prev=prev)
+            now = RobotState(stamp=steps * p.dt, q=q, dq=dq, T_base_ee=kin.fk(q), gripper_width=0.0)
+            cmd = servo_step(kin, now, target, servo, p.dt, prev=prev)
             prev, dq = cmd, cmd.dq
             q = q + dq * p.dt
             steps += 1

@@ -52,37 +52,33 @@ class Desk:
         self.y = (cy - sy, cy + sy)
         self.margin = float(margin)
 
-    def mask(self, depth: np.ndarray, K: np.ndarray, T_base_camera: np.ndarray,
-             step: int) -> np.ndarray:
+    @staticmethod
+    def _lift(depth: np.ndarray, K: np.ndarray, T_base_camera: np.ndarray, step: int):
+        """Base-frame x, y, z of every pixel of a depth image taken every ``step``-th pixel."""
         h, w = depth.shape
         fx, fy, cx, cy = K[0, 0], K[1, 1], K[0, 2], K[1, 2]
         u = ((np.arange(w, dtype=np.float32) * step - cx) / fx)[None, :]
         v = ((np.arange(h, dtype=np.float32) * step - cy) / fy)[:, None]
         T = np.asarray(T_base_camera, np.float32)
+        return tuple(depth * (T[i, 0] * u + T[i, 1] * v + T[i, 2]) + T[i, 3] for i in range(3))
+
+    def _over_desk(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         m = self.margin
-        z = depth * (T[2, 0] * u + T[2, 1] * v + T[2, 2]) + T[2, 3]
-        floor = (np.abs(z - self.floor_z) <= m) & (depth > 0)
-        x = depth * (T[0, 0] * u + T[0, 1] * v + T[0, 2]) + T[0, 3]
-        y = depth * (T[1, 0] * u + T[1, 1] * v + T[1, 2]) + T[1, 3]
-        out = ((np.abs(z - self.z) <= m) & (x >= self.x[0] - m) & (x <= self.x[1] + m)
-               & (y >= self.y[0] - m) & (y <= self.y[1] + m))
-        return out | floor
+        return (x >= self.x[0] - m) & (x <= self.x[1] + m) & (y >= self.y[0] - m) \
+            & (y <= self.y[1] + m)
+
+    def mask(self, depth: np.ndarray, K: np.ndarray, T_base_camera: np.ndarray,
+             step: int) -> np.ndarray:
+        x, y, z = self._lift(depth, K, T_base_camera, step)
+        floor = (np.abs(z - self.floor_z) <= self.margin) & (depth > 0)
+        return ((np.abs(z - self.z) <= self.margin) & self._over_desk(x, y)) | floor
 
     def resting(self, depth: np.ndarray, K: np.ndarray, T_base_camera: np.ndarray,
                 step: int, height: float) -> np.ndarray:
         """Points over the desk's footprint (with ``margin``) at most ``height`` above its top:
         things lying on the desk (clutter), never the standing person's body."""
-        h, w = depth.shape
-        fx, fy, cx, cy = K[0, 0], K[1, 1], K[0, 2], K[1, 2]
-        u = ((np.arange(w, dtype=np.float32) * step - cx) / fx)[None, :]
-        v = ((np.arange(h, dtype=np.float32) * step - cy) / fy)[:, None]
-        T = np.asarray(T_base_camera, np.float32)
-        m = self.margin
-        z = depth * (T[2, 0] * u + T[2, 1] * v + T[2, 2]) + T[2, 3]
-        x = depth * (T[0, 0] * u + T[0, 1] * v + T[0, 2]) + T[0, 3]
-        y = depth * (T[1, 0] * u + T[1, 1] * v + T[1, 2]) + T[1, 3]
-        return ((z <= self.z + height) & (x >= self.x[0] - m) & (x <= self.x[1] + m)
-                & (y >= self.y[0] - m) & (y <= self.y[1] + m) & (depth > 0))
+        x, y, z = self._lift(depth, K, T_base_camera, step)
+        return (z <= self.z + height) & self._over_desk(x, y) & (depth > 0)
 
 
 def _finish(mask: np.ndarray, depth_sub: np.ndarray, frame: Frame, step: int,

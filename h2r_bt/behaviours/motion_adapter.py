@@ -68,10 +68,10 @@ class ControlMotion:
         self._tcp_cache: tuple = (None, None)
         check = (robot_cfg.get("grasp") or {}).get("reach_check") or {}
         self.reach_params = ReachParams.from_config(robot_cfg) if check.get("enabled") else None
-        # grasp orientation (R bytes) -> the hand's closing axis chosen for it: a grasp that
-        # keeps its orientation (the closed-loop tracker moves only its position) keeps its
-        # hand orientation, however the hand has turned since
-        self._closing: dict = {}
+        # (the newest grasp orientation as R bytes, the hand's closing axis chosen for it): a
+        # grasp that keeps its orientation (the closed-loop tracker moves only its position)
+        # keeps its hand orientation, however the hand has turned since
+        self._closing: tuple = (None, None)
 
     def named_pose(self, name: str) -> np.ndarray:
         return named_pose(self.cfg, name)
@@ -97,7 +97,7 @@ class ControlMotion:
                                            self.kin.limits, self.grasp_params, twin)
         tgt = target(False)
         key = np.asarray(grasp.R, dtype=float).tobytes()
-        chosen = self._closing.get(key)
+        chosen = self._closing[1] if self._closing[0] == key else None
         if chosen is not None:
             if float(np.dot(chosen, tgt.T_grasp[:3, 1])) < 0:
                 tgt = target(True)
@@ -106,7 +106,7 @@ class ControlMotion:
                 twin = target(True)
                 if self.reaches(twin, state):
                     tgt = twin
-            self._closing = {key: tgt.T_grasp[:3, 1].copy()}  # only the newest orientation
+            self._closing = (key, tgt.T_grasp[:3, 1].copy())
         out = (tgt.T_grasp, tgt.open_width)
         self._tcp_cache = (grasp, out)
         return out

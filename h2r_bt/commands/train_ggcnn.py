@@ -15,7 +15,8 @@ HELP = "train the GG-CNN grasp network on synthetic MuJoCo depth images (writes 
 
 def add_arguments(parser) -> None:
     parser.add_argument("--out", required=True, help="weights file to write (a .json card goes beside it)")
-    parser.add_argument("--epochs", type=int, default=None, help="epochs (default: ggcnn.yaml train.epochs)")
+    parser.add_argument("--epochs", type=int, default=None, help="train one phase of N epochs at train.crop and train.learning_rate "
+                        "(default: ggcnn.yaml train.phases, or train.epochs when it has none)")
     parser.add_argument("--seed", type=int, default=None, help="training seed (default: train.seed)")
     parser.add_argument("--init", default=None, help="start from these weights (fine-tune) instead of random")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
@@ -30,7 +31,12 @@ def main(args) -> int:
         raise H2RError(f"--out {out}: expected a .pt file")
     if args.epochs is not None and args.epochs < 1:
         raise H2RError("--epochs must be >= 1")
-    from perception.ggcnn.train import train
+    from perception.ggcnn.train import phases, train
+
+    try:
+        phases(cfg["train"], args.epochs)
+    except ValueError as exc:
+        raise H2RError(f"ggcnn.yaml {exc}") from None
 
     command = "h2r " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:2] == [NAME] else ""
     card = train(cfg, out, epochs=args.epochs, seed=args.seed, command=command or f"h2r {NAME} --out {out}",

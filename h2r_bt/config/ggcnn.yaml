@@ -102,6 +102,9 @@ train:
   batch_size: 8
   learning_rate: 0.002
   crop: 96                        # px (network resolution), random training crops (multiple of 12) around the object
+  # Phases trained one after the other in one run, each with its own cosine decay; a phase's
+  # omitted keys come from epochs/crop/learning_rate above. [] (or --epochs N): one phase of those.
+  phases: []
   positive_weight: 1.0            # angle/width MSE weight on grasp pixels (1 = the paper's plain MSE)
   context_crops: 0.4               # fraction of crops placed anywhere (clutter/edge negatives), else on the object
   # Where label rectangles overlap, the narrowest grasp's angle/width is painted (false: the last

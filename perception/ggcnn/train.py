@@ -74,6 +74,32 @@ def downsample_split(split: synth.Split, factor: int) -> synth.Split:
     return synth.Split(depth, split.mean, split.family, rects, split.offsets, split.families)
 
 
+PHASE_KEYS = ("epochs", "crop", "learning_rate")
+
+
+def phases(tcfg: dict, epochs: int | None = None) -> list[dict]:
+    """The run's phases, trained one after the other: each ``{epochs, crop, learning_rate}``.
+
+    Each phase has its own cosine decay from its learning rate to 5 % of it. ``train.phases``
+    lists them (keys a phase omits come from ``train.epochs/crop/learning_rate``); without it, or
+    when ``epochs`` is given (``--epochs N``, e.g. a fine-tune), the run is one phase of those keys.
+    """
+    base = {"epochs": int(tcfg["epochs"]), "crop": int(tcfg["crop"]), "learning_rate": float(tcfg["learning_rate"])}
+    listed = tcfg.get("phases") or []
+    if epochs is not None or not listed:
+        return [dict(base, epochs=int(base["epochs"] if epochs is None else epochs))]
+    out = []
+    for i, phase in enumerate(listed):
+        if not isinstance(phase, dict) or set(phase) - set(PHASE_KEYS):
+            raise ValueError(f"train.phases[{i}]: expected a mapping of {', '.join(PHASE_KEYS)}, got {phase!r}")
+        merged = {**base, **phase}
+        out.append({"epochs": int(merged["epochs"]), "crop": int(merged["crop"]),
+                    "learning_rate": float(merged["learning_rate"])})
+        if out[-1]["epochs"] < 1 or out[-1]["crop"] % 12:
+            raise ValueError(f"train.phases[{i}]: epochs must be >= 1 and crop a multiple of 12, got {phase!r}")
+    return out
+
+
 def make_batch(split, idx, rng, tcfg: dict, cfg: dict):
     xs, ys = [], []
     for i in idx:
@@ -93,7 +119,8 @@ def train(cfg: dict, out: Path, epochs: int | None = None, seed: int | None = No
           init: Path | None = None) -> dict:
     """Train, evaluate on the held-out split, write ``out`` and ``out.json``; returns the card."""
     tcfg = cfg["train"]
-    epochs = int(tcfg["epochs"] if epochs is None else epochs)
+    plan = phases(tcfg, epochs)
+    epochs = sum(p["epochs"] for p in plan)
     seed = int(tcfg["seed"] if seed is None else seed)
     torch.set_num_threads(int(tcfg["threads"]))
     torch.manual_seed(seed)
@@ -118,46 +145,53 @@ def train(cfg: dict, out: Path, epochs: int | None = None, seed: int | None = No
             raise ValueError(f"--init {init}: trained at downsample {init_meta.get('downsample', 1)}, "
                              f"config model.downsample is {ds}")
     net = net.to(memory_format=torch.channels_last)  # ~4x faster convolutions on CPU
-    opt = torch.optim.Adam(net.parameters(), lr=float(tcfg["learning_rate"]))
+    opt = torch.optim.Adam(net.parameters(), lr=plan[0]["learning_rate"])
     bs = int(tcfg["batch_size"])
     steps_per_epoch = math.ceil(len(tr) / bs)
     total = steps_per_epoch * epochs if max_steps is None else min(max_steps, steps_per_epoch * epochs)
-    lr0 = float(tcfg["learning_rate"])
     history = []
     step = 0
+    epoch = 0
     t1 = time.time()
     with tqdm(total=total, desc="train ggcnn", unit="batch", disable=quiet, file=sys.stderr) as bar:
-        for epoch in range(epochs):
-            order = rng.permutation(len(tr))
-            net.train()
-            losses = []
-            for b in range(steps_per_epoch):
+        for phase in plan:
+            pcfg = dict(tcfg, crop=phase["crop"])
+            lr0, phase_start = phase["learning_rate"], step
+            phase_steps = min(steps_per_epoch * phase["epochs"], total - step)
+            for _ in range(phase["epochs"]):
                 if step >= total:
                     break
-                for g in opt.param_groups:
-                    g["lr"] = lr0 * (0.05 + 0.95 * 0.5 * (1 + math.cos(math.pi * step / total)))
-                x, y = make_batch(tr, order[b * bs:(b + 1) * bs], rng, tcfg, cfg)
-                loss, _ = net.compute_loss(x.contiguous(memory_format=torch.channels_last), y,
-                                           positive_weight=float(tcfg.get("positive_weight", 1.0)))
-                opt.zero_grad()
-                loss.backward()
-                opt.step()
-                losses.append(float(loss.detach()))
-                step += 1
-                bar.update(1)
-                bar.set_postfix(epoch=epoch + 1, loss=f"{np.mean(losses[-50:]):.4f}")
-            entry = {"epoch": epoch + 1, "loss": float(np.mean(losses)) if losses else None}
-            if val is not None:
-                entry["val_accuracy"] = evaluate(net, val, cfg)["accuracy"]
-            history.append(entry)
-            if log:
-                log(json.dumps(entry))
-            if train_split is None:  # a checkpoint per epoch: a stopped run still leaves its weights
-                ckpt = Path(out).with_name(f"{Path(out).stem}.epoch{epoch + 1}.pt")
-                save(net, ckpt, arch, {"input_scale": float(cfg["preprocess"]["scale"]), "downsample": ds,
-                                       "seed": seed, "epoch": epoch + 1, "steps": step, "history": list(history)})
-            if step >= total:
-                break
+                epoch += 1
+                order = rng.permutation(len(tr))
+                net.train()
+                losses = []
+                for b in range(steps_per_epoch):
+                    if step >= total:
+                        break
+                    done = (step - phase_start) / max(phase_steps, 1)
+                    for g in opt.param_groups:
+                        g["lr"] = lr0 * (0.05 + 0.95 * 0.5 * (1 + math.cos(math.pi * done)))
+                    x, y = make_batch(tr, order[b * bs:(b + 1) * bs], rng, pcfg, cfg)
+                    loss, _ = net.compute_loss(x.contiguous(memory_format=torch.channels_last), y,
+                                               positive_weight=float(tcfg.get("positive_weight", 1.0)))
+                    opt.zero_grad()
+                    loss.backward()
+                    opt.step()
+                    losses.append(float(loss.detach()))
+                    step += 1
+                    bar.update(1)
+                    bar.set_postfix(epoch=epoch, loss=f"{np.mean(losses[-50:]):.4f}")
+                entry = {"epoch": epoch, "crop": phase["crop"],
+                         "loss": float(np.mean(losses)) if losses else None}
+                if val is not None:
+                    entry["val_accuracy"] = evaluate(net, val, cfg)["accuracy"]
+                history.append(entry)
+                if log:
+                    log(json.dumps(entry))
+                if train_split is None:  # a checkpoint per epoch: a stopped run still leaves its weights
+                    ckpt = Path(out).with_name(f"{Path(out).stem}.epoch{epoch}.pt")
+                    save(net, ckpt, arch, {"input_scale": float(cfg["preprocess"]["scale"]), "downsample": ds,
+                                           "seed": seed, "epoch": epoch, "steps": step, "history": list(history)})
     t_train = time.time() - t1
     card = {
         "arch": arch,
@@ -167,6 +201,7 @@ def train(cfg: dict, out: Path, epochs: int | None = None, seed: int | None = No
         "command": command,
         "seed": seed,
         "epochs": epochs,
+        "phases": plan,
         "steps": step,
         "init": str(init) if init is not None else None,
         "train_config": dict(tcfg),

@@ -116,3 +116,48 @@ def test_scripted_handover_of_static_pinch_ends_in_the_bin():
     assert m["object_state"] == "in_bin"
     assert m["contact_count"] == 0 and m["min_distance"] > 0.01
     assert m["object_presentable_at"] < m["arm_moved_at"] < m["gripper_closed_at"] < m["released_at"]
+
+
+@pytest.mark.parametrize("obj", ["spam", "lemon", "peach", "pear", "banana", "tuna"])
+def test_pinching_fingers_stay_outside_the_object(make_world, obj):
+    """The person's fingers rest against the object's back, never inside it (they were 20-24 mm
+    inside before: on fruit no robot grasp cleared them)."""
+    import mujoco
+
+    from sim.scene import OBJECT_BODY
+
+    w = make_world("static-pinch", overrides=[f"object={obj}"])
+    w.advance(1.5)
+    m, d = w.model, w.data
+    body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, OBJECT_BODY)
+    obj_geoms = [g for g in range(m.ngeom) if m.geom_bodyid[g] == body]
+    human = [g for g in range(m.ngeom) if (mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or "").startswith("human_r_")]
+    closest = min(mujoco.mj_geomDistance(m, d, h, o, 0.1, None) for h in human for o in obj_geoms)
+    assert 0.0 <= closest < 0.02  # touching distance, not inside and not let go of
+
+
+@pytest.mark.parametrize("obj", ["lemon", "strawberry", "plum", "peach"])
+def test_grasp_force_does_not_push_the_pads_into_light_fruit(make_world, obj):
+    """The 40 N grasp leaves an 18-33 g fruit whole between the pads (MuJoCo's default contact
+    softness let the pads sink ~30 mm into it until it slipped out: a lemon went from 54 to 19 mm)."""
+    import mujoco
+
+    from h2r_bt.config import load_config
+    from sim.scene import OBJECT_BODY
+
+    w = make_world("static-pinch", overrides=[f"object={obj}"])
+    w.advance(1.1)
+    p, R, a = grasp_pose(w)
+    assert teleport_tcp(w, p, R)
+    w.robot.gripper(0.0, 0.05, float(load_config("robot")["gripper"]["grasp_force"]))
+    w.advance(0.8)
+    m, d = w.model, w.data
+    body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, OBJECT_BODY)
+    fingers = {mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, n) for n in ("panda_leftfinger", "panda_rightfinger")}
+    depths = [-d.contact[i].dist for i in range(d.ncon)
+              if {m.geom_bodyid[d.contact[i].geom1], m.geom_bodyid[d.contact[i].geom2]} & fingers
+              and body in (m.geom_bodyid[d.contact[i].geom1], m.geom_bodyid[d.contact[i].geom2])]
+    assert depths, "the pads do not touch the fruit"
+    assert max(depths) < 0.003
+    assert min(w.finger_forces) > 10.0  # both pads squeeze it
+    assert w.metrics.object_state != "dropped"

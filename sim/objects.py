@@ -6,8 +6,6 @@ item to a body. Sizes are full extents; the object frame has z up as presented.
 
 from __future__ import annotations
 
-import math
-
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
@@ -64,12 +62,6 @@ class Catalogue:
     objects: dict
     friction: tuple
     condim: int
-    reference_mass: float = 0.370       # kg: the object whose contacts keep MuJoCo's default ...
-    reference_timeconst: float = 0.02   # s: ... solref time constant
-
-    def solref(self, obj: "ObjectSpec") -> list:
-        """``[timeconst, dampratio]`` giving ``obj`` the reference object's stiffness in N/m."""
-        return [self.reference_timeconst * math.sqrt(obj.mass / self.reference_mass), 1.0]
 
     @property
     def names(self) -> list:
@@ -112,10 +104,8 @@ def load_catalogue(path: str = str(CATALOGUE)) -> Catalogue:
                                         tuple(float(v) for v in rgba), tuple(float(v) for v in rpy))
     contact = data.get("contact", {})
     raise_if_any(errors)
-    ref = contact.get("stiffness_reference", {})
     return Catalogue(objects, tuple(contact.get("friction", [1.0, 0.01, 0.001])),
-                     int(contact.get("condim", 4)), float(ref.get("mass", 0.370)),
-                     float(ref.get("timeconst", 0.02)))
+                     int(contact.get("condim", 4)))
 
 
 def add_object_geom(body, obj: ObjectSpec, cat: Catalogue, *, name: str, contype: int,
@@ -130,11 +120,6 @@ def add_object_geom(body, obj: ObjectSpec, cat: Catalogue, *, name: str, contype
         mass=obj.mass,
         friction=list(cat.friction),
         condim=cat.condim,
-        # The finger pads' priority (1), so friction mixes as the max of the two; the weight
-        # makes the object's own solref the contact's (MuJoCo averages solref by solmix).
-        priority=1,
-        solmix=1000.0,
-        solref=cat.solref(obj),
         contype=contype,
         conaffinity=conaffinity,
     )

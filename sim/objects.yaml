@@ -23,9 +23,3 @@ objects:
 contact:
   friction: [1.0, 0.01, 0.001]
   condim: 4
-  # The same contact stiffness in N/m for every object. MuJoCo's solref time constant is
-  # mass-normalised: its default 0.02 s is ~15x softer in force on a 25 g plum than on the 370 g
-  # spam can, and the 40 N grasp sank the finger pads ~30 mm into the plum until it slipped out.
-  # Each object's time constant is timeconst x sqrt(its mass / mass): spam keeps 0.02 s, a plum
-  # gets 0.0052 s, the 18 g strawberry 0.0044 s (MuJoCo's floor is 2 timesteps, 0.004 s).
-  stiffness_reference: {mass: 0.370, timeconst: 0.02}

@@ -168,11 +168,8 @@ def presentation_layout(h: dict, mode: str, obj: ObjectSpec | None, P: np.ndarra
     if mode == "pinch":
         # Palm down over the object's back edge, fingers hanging down its back face, the
         # thumb on its side: the front and most of the top stay visible to the robot.
-        # The fingers' bases (the palm's front edge) sit behind the back face by a finger's
-        # radius plus a gap, so the hanging fingers touch the object's back, not its inside.
         R = frame_from_axes(-xH, -Z)
-        finger_r = max(float(h["fingers"][n][1]) for n in ("index", "middle"))
-        pos = P + xH * (hx + pl / 2 + finger_r + float(h["pinch_finger_gap"])) + Z * (hz + pt / 2 + 0.004)
+        pos = P + xH * (hx + pl / 2 - 0.012) + Z * (hz + pt / 2 + 0.004)
         return Layout([HandPose(hand, pos, R, "pinch")], P.copy(), object_R)
     if mode == "side":
         # Palm against the object's side (the person's right), thumb up, fingers forward.

@@ -166,8 +166,6 @@ def add_panda(spec: mujoco.MjSpec, robot_cfg: dict, sim_cfg: dict, intr: CameraI
             geom.friction = list(rs["finger_friction"])
             geom.condim = 4
             geom.priority = 1
-            geom.solref = list(rs["finger_solref"])
-            geom.solimp = list(rs["finger_solimp"]) + [0.5, 2.0]  # MuJoCo's default midpoint and power
     # The URDF's link0 sits on the desk: its mesh touching the desk top is no contact to model.
     for joint_name in ARM_JOINTS:
         joint = panda.joint(joint_name)

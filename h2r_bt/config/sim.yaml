@@ -36,12 +36,6 @@ robot:
   gripper_move_force: 20.0        # N, force used for moves commanded with force = 0
   gripper_max_speed: 0.1          # m/s, opening speed limit (both fingers together)
   finger_friction: [1.2, 0.02, 0.001]
-  # Finger pads' contacts (priority 1: they win over the object's). MuJoCo's constraints are
-  # mass-normalised, so its default (0.02 s, 0.9-0.95) let the 40 N grasp push the pads ~30 mm
-  # into an 18-33 g fruit until it slipped out; this keeps a 25 g plum at 50.8 of its 52 mm.
-  # 0.004 s = 2 x the 500 Hz timestep, the stiffest MuJoCo keeps stable.
-  finger_solref: [0.004, 1.0]
-  finger_solimp: [0.95, 0.99, 0.001]
   color: [0.92, 0.92, 0.95, 1.0]
   hand_color: [0.25, 0.25, 0.28, 1.0]
 
@@ -98,7 +92,6 @@ human:
     ring: [0.077, 0.009, -0.24]
     little: [0.062, 0.008, -0.72]
   finger_kp: 2.0                  # N m/rad, finger posture servos
-  pinch_finger_gap: 0.006         # m, pinch: hanging fingers' surface to the object's back face
   skin_color: [0.87, 0.67, 0.54, 1.0]
   shirt_color: [0.20, 0.45, 0.30, 1.0]
   trousers_color: [0.18, 0.20, 0.30, 1.0]

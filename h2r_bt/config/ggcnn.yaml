@@ -87,14 +87,14 @@ data:
   round_angles: 12                # rectangles at this many angles for round top views
   workers: 2                      # parallel generator processes (at most 2 on this machine)
   train_seed: 1000
-  train_count: 3000
+  train_count: 12000             # images (10 families cycled: the 9 + compound); ~7 min to render with one process
   test_seed: 900000
   test_count: 400
   test_only_families: [pear, hammer, dumbbell]   # never seen in training
   train_families: [box, cylinder, sphere, ellipsoid, capsule, banana, bottle, can, fruit]
   # Rendered into the train split only (the val and held-out splits keep their families and images):
   # compound = a generic bar with 1-2 bulky heads (shapes.compound), not a held-out family.
-  extra_train_families: []
+  extra_train_families: [compound]
 
 train:
   seed: 1
@@ -104,8 +104,11 @@ train:
   crop: 96                        # px (network resolution), random training crops (multiple of 12) around the object
   # Phases trained one after the other in one run, each with its own cosine decay; a phase's
   # omitted keys come from epochs/crop/learning_rate above. [] (or --epochs N): one phase of those.
-  phases: []
-  positive_weight: 1.0            # angle/width MSE weight on grasp pixels (1 = the paper's plain MSE)
+  # Default: the from-scratch recipe (model card, run s3: 38 min on 2 shared cores, val-1000 91.1 %).
+  phases:
+    - {epochs: 7, crop: 96, learning_rate: 0.002}
+    - {epochs: 2, crop: 144, learning_rate: 0.0004}
+  positive_weight: 12.0           # angle/width MSE weight on grasp pixels (1 = the paper's plain MSE)
   context_crops: 0.4               # fraction of crops placed anywhere (clutter/edge negatives), else on the object
   # Where label rectangles overlap, the narrowest grasp's angle/width is painted (false: the last
   # one's, the painter of the shipped chain's stages 1-5; see MODEL_CARD.md).
@@ -113,7 +116,7 @@ train:
   rotate: true                    # random rotation augmentation
   zoom: [0.8, 1.25]               # random zoom (scale) factor, log-uniform
   noise_sigma: 0.002              # m, extra Gaussian noise on the input
-  threads: 2                     # torch threads; on a loaded shared machine 1 was 3.4x faster per step (model card), the shipped run used 1
+  threads: 1                     # torch threads: every run of the model card used 1 (on a loaded shared machine 2 were 3.4x slower per step; idle, 2 are ~1.4x faster)
   val_count: 50                   # images of a separate val split (train seed + 1) scored after each epoch
 
 tests:

@@ -300,10 +300,18 @@ def _job(args):
     return index, (s.depth - m).astype(np.float16), m, s.family, rects
 
 
+# data config keys that choose splits (each split's seed, count and families are key parts of
+# their own) or how many processes render them: not part of what an image looks like
+SPLIT_CHOICE_KEYS = ("extra_train_families", "train_families", "test_only_families", "train_seed",
+                     "train_count", "test_seed", "test_count", "workers")
+
+
 def split_key(cfg: dict, seed: int, count: int, families) -> str:
-    """Cache key of a split: generator config, seed, count, its families and the generator version
-    (``extra_train_families`` only chooses the train split's families, which are in the key)."""
-    cfg = {k: v for k, v in cfg.items() if k != "extra_train_families"}
+    """Cache key of a split: generator config, seed, count, its families and the generator version.
+
+    Keys that only choose splits (``SPLIT_CHOICE_KEYS``) are left out, so a bigger training split
+    does not re-render the validation and held-out splits."""
+    cfg = {k: v for k, v in cfg.items() if k not in SPLIT_CHOICE_KEYS}
     blob = json.dumps({"cfg": cfg, "seed": seed, "count": count, "families": list(families),
                        "v": GENERATOR_VERSION}, sort_keys=True, default=str)
     return hashlib.sha1(blob.encode()).hexdigest()[:10]

@@ -37,12 +37,27 @@ def test_training_only_families_stay_out_of_validation_and_held_out(cfg):
     """extra_train_families (compound) are rendered for training only: val/test splits unchanged."""
     from perception.ggcnn.train import split_spec
 
+    plain = {**cfg, "data": {**cfg["data"], "extra_train_families": []}}
     c = {**cfg, "data": {**cfg["data"], "extra_train_families": ["compound"]}}
-    assert "compound" in split_spec(c, "train")[2]
+    assert "compound" in split_spec(c, "train")[2] and "compound" not in split_spec(plain, "train")[2]
     for name in ("val", "test", "tests"):
-        assert split_spec(c, name) == split_spec(cfg, name)
+        assert split_spec(c, name) == split_spec(plain, name)
         assert "compound" not in split_spec(c, name)[2]
     assert not set(cfg["data"]["test_only_families"]) & {"compound"}
+
+
+def test_split_cache_key_ignores_the_choice_of_splits_not_the_rendering(cfg):
+    """A bigger training split or another worker count reuses the cached validation images; a
+    rendering parameter does not."""
+    from perception.ggcnn.synth import split_key
+
+    fams = cfg["data"]["train_families"]
+    key = split_key(cfg["data"], 1001, 1000, fams)
+    assert split_key({**cfg["data"], "train_count": 99, "workers": 1,
+                      "extra_train_families": []}, 1001, 1000, fams) == key
+    assert split_key({**cfg["data"], "noise_sigma_base": 0.001}, 1001, 1000, fams) != key
+    assert split_key(cfg["data"], 1002, 1000, fams) != key
+    assert split_key(cfg["data"], 1001, 1000, fams[:-1]) != key
 
 
 def test_hammer_head_and_banana_ends_carry_their_grasps(cfg):

@@ -189,3 +189,30 @@ def make_rig(dt=1.0 / 30.0) -> Rig:
                                               "body": {"margin_m": 0.0}}}}
     ctx = make_context(clock, robot, perception, motion, tick_period=dt, config=config)
     return Rig(clock, robot, motion, perception, ctx, dt)
+
+
+def tree_of(rig, *leaves, memory=False):
+    """A root sequence: gatherer first, then the leaves (as the YAML trees do)."""
+    import py_trees
+
+    from h2r_bt.behaviours import GatherPerception
+
+    root = py_trees.composites.Sequence("root", memory=memory,
+                                        children=[GatherPerception("gather", ctx=rig.ctx), *leaves])
+    tree = py_trees.trees.BehaviourTree(root)
+    tree.setup(context=rig.ctx)
+    return tree
+
+
+def closing_axis_grasp_to_tcp(max_opening=None):
+    """A fake ``grasp_to_tcp`` whose TCP is the grasp point with y = the closing axis (R's x) and
+    z = the approach; it opens to the grasp's width, at most ``max_opening``."""
+
+    def grasp_to_tcp(grasp, state):
+        close, approach = grasp.R[:, 0], grasp.R[:, 2]
+        T = np.eye(4)
+        T[:3, :3] = np.column_stack([np.cross(close, approach), close, approach])
+        T[:3, 3] = grasp.position
+        return T, grasp.width if max_opening is None else min(grasp.width, max_opening)
+
+    return grasp_to_tcp

@@ -5,7 +5,7 @@ import py_trees
 import pytest
 from py_trees.common import Status
 
-from h2r_bt.behaviours import (CloseGripper, GatherPerception, MonitorDeviation,
+from h2r_bt.behaviours import (CloseGripper, MonitorDeviation,
                                MonitorHumanProximity, MonitorPerception, MoveToNamedPose,
                                RestartAfterAbort, ResumeAfterRecovery, RobotFault, SelectGrasp,
                                ServoToGrasp, TrackGrasp, WaitForCamera, WaitForObject, keys)
@@ -13,7 +13,8 @@ from h2r_bt.behaviours.view import PerceptionView
 from h2r_bt.leaves import WaitFor
 from h2r_bt.ports import RobotError
 from h2r_bt.behaviours.grasp import ObjectMotion, object_extent, object_points
-from scenario_fakes import FakeCamera, make_frame, make_grasp, make_rig
+from scenario_fakes import (FakeCamera, closing_axis_grasp_to_tcp, make_frame, make_grasp, make_rig,
+                            tree_of)
 
 
 @pytest.fixture(autouse=True)
@@ -21,15 +22,6 @@ def clean_blackboard():
     py_trees.blackboard.Blackboard.clear()
     yield
     py_trees.blackboard.Blackboard.clear()
-
-
-def tree_of(rig, *leaves, memory=False):
-    """A root sequence: gatherer first, then the leaves (as the YAML trees do)."""
-    root = py_trees.composites.Sequence("root", memory=memory,
-                                        children=[GatherPerception("gather", ctx=rig.ctx), *leaves])
-    tree = py_trees.trees.BehaviourTree(root)
-    tree.setup(context=rig.ctx)
-    return tree
 
 
 def bb(key):
@@ -589,15 +581,7 @@ def _present_face(rig, select, half_width, grasp_y, grasp_width, frames=5, shape
     motion's TCP: y = the closing axis (R's x); it opens to the grasp's width, at most
     ``max_opening``."""
 
-    def grasp_to_tcp(grasp, state):
-        close, approach = grasp.R[:, 0], grasp.R[:, 2]
-        T = np.eye(4)
-        T[:3, :3] = np.column_stack([np.cross(close, approach), close, approach])
-        T[:3, 3] = grasp.position
-        opening = grasp.width if max_opening is None else min(grasp.width, max_opening)
-        return T, opening
-
-    rig.motion.grasp_to_tcp = grasp_to_tcp
+    rig.motion.grasp_to_tcp = closing_axis_grasp_to_tcp(max_opening)
     tree = tree_of(rig, select)
     frame = make_frame(0, 0.0, 0.45, shape=shape)
     half_px = int(round(half_width * frame.K[0, 0] / 0.45))

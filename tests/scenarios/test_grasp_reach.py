@@ -10,9 +10,9 @@ import py_trees
 import pytest
 from py_trees.common import Status
 
-from h2r_bt.behaviours import GatherPerception, SelectGrasp, keys
+from h2r_bt.behaviours import SelectGrasp, keys
 from h2r_bt.behaviours.view import PerceptionView
-from scenario_fakes import make_frame, make_grasp, make_rig
+from scenario_fakes import closing_axis_grasp_to_tcp, make_frame, make_grasp, make_rig, tree_of
 
 
 def _present(rig, select, half_width=0.02, human_depth=None, frames=5, shape=(48, 96),
@@ -22,18 +22,8 @@ def _present(rig, select, half_width=0.02, human_depth=None, frames=5, shape=(48
     ``human_depth`` a person's block in the middle of the face, that far from the camera; with
     ``border`` the face runs over the image's top and bottom."""
 
-    def grasp_to_tcp(grasp, state):
-        close, approach = grasp.R[:, 0], grasp.R[:, 2]
-        T = np.eye(4)
-        T[:3, :3] = np.column_stack([np.cross(close, approach), close, approach])
-        T[:3, 3] = grasp.position
-        return T, grasp.width
-
-    rig.motion.grasp_to_tcp = grasp_to_tcp
-    root = py_trees.composites.Sequence("root", memory=False,
-                                        children=[GatherPerception("gather", ctx=rig.ctx), select])
-    tree = py_trees.trees.BehaviourTree(root)
-    tree.setup(context=rig.ctx)
+    rig.motion.grasp_to_tcp = closing_axis_grasp_to_tcp()
+    tree = tree_of(rig, select)
     statuses = []
     for i in range(frames):
         f = make_frame(i, rig.clock.now(), 0.45, shape=shape)

@@ -185,6 +185,7 @@ class Executive:
             self.setup()
         self._new_errors = []
         self.last_tick_time = self.ctx.clock.now()  # the time this tick decides at
+        self.ctx.tick_time = self.last_tick_time
         try:
             self.tree.tick()
         except Exception as exc:  # noqa: BLE001 - a composite/decorator/visitor bug: last resort
@@ -195,6 +196,8 @@ class Executive:
             except Exception as exc2:  # noqa: BLE001
                 self._record(self.root, "stop", exc2)
             self.root.status = Status.FAILURE
+        finally:
+            self.ctx.tick_time = None
         self.count = self.tree.count
         for obs in self.observers:
             obs.on_tick(self)

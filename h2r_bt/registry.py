@@ -226,6 +226,9 @@ class Context:
     camera: Any = None
     config: dict = field(default_factory=dict)
     services: dict = field(default_factory=dict)
+    # The clock's reading when the executive began the current tick (None between ticks): every
+    # behaviour of one tick decides at this one time, however long the tick itself takes.
+    tick_time: Optional[float] = None
 
 
 @dataclass(frozen=True)

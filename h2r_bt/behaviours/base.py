@@ -85,7 +85,11 @@ class H2RBehaviour(registry.H2RBehaviour):
 
     # -- helpers -------------------------------------------------------------------------------
     def now(self) -> float:
-        return float(self.ctx.clock.now())
+        """The time this tick decides at (:attr:`~h2r_bt.registry.Context.tick_time`): a slow
+        behaviour early in a tick (a reach rollout) does not age the view the later ones
+        judge. Outside the executive's ticks, the clock itself."""
+        t = self.ctx.tick_time
+        return float(self.ctx.clock.now() if t is None else t)
 
     def read(self, declared: str, default: Any = None) -> Any:
         value = super().read(declared, default)

@@ -5,7 +5,7 @@ import py_trees
 import pytest
 from py_trees.common import Status
 
-from h2r_bt.behaviours import (CloseGripper, MonitorDeviation,
+from h2r_bt.behaviours import (CloseGripper, GatherPerception, MonitorDeviation,
                                MonitorHumanProximity, MonitorPerception, MoveToNamedPose,
                                RestartAfterAbort, ResumeAfterRecovery, RobotFault, SelectGrasp,
                                ServoToGrasp, TrackGrasp, WaitForCamera, WaitForObject, keys)
@@ -183,6 +183,52 @@ def test_monitor_perception_stops_the_arm_on_stale_frames():
     assert np.all(rig.robot.dq == 0)
     assert "stale" in bb(keys.ABORT)["reason"]
     assert n < 100
+
+
+class _SlowLeaf(py_trees.behaviour.Behaviour):
+    """Takes ``seconds`` of the clock each tick (a grasp selection's reach rollouts)."""
+
+    def __init__(self, clock, seconds):
+        super().__init__("slow")
+        self.clock, self.seconds = clock, seconds
+
+    def update(self):
+        self.clock.advance(self.seconds)
+        return Status.SUCCESS
+
+
+def test_monitors_judge_the_view_at_the_tick_time_not_after_a_slow_sibling():
+    # a fresh frame at the start of every tick, then 0.4 s spent before the monitor runs: under
+    # the executive every behaviour decides at the tick's time, so the view is 0 s old; a
+    # stopped camera is still caught, max_age_s after its last frame in tick times
+    from h2r_bt.executive import Executive
+
+    rig = make_rig()
+    rig.ctx.camera = camera = FakeCamera()
+    root = py_trees.composites.Sequence("root", memory=False, children=[
+        GatherPerception("gather", ctx=rig.ctx), _SlowLeaf(rig.clock, 0.4),
+        MonitorPerception("fresh", ctx=rig.ctx, max_age_s=0.1)])
+    exe = Executive(root, rig.ctx)
+    ticks = []
+    for i in range(10):
+        if i < 5:
+            camera.frame = make_frame(i, rig.clock.now())
+            rig.perception.view = PerceptionView(seq=i, stamp=camera.frame.stamp, frame=camera.frame)
+        ticks.append((rig.clock.now(), exe.tick()))
+        if ticks[-1][1] != Status.RUNNING:
+            break
+        assert rig.ctx.tick_time is None  # between ticks behaviours read the clock itself
+    assert [s for _, s in ticks[:5]] == [Status.RUNNING] * 5
+    assert ticks[-1][1] == Status.FAILURE and len(ticks) == 6  # 0.4 s after the last frame
+    assert "camera frame 400 ms old" in bb(keys.ABORT)["reason"]
+    # the same tree ticked without the executive decides at the clock: stale after the slow leaf
+    py_trees.blackboard.Blackboard.clear()
+    camera.frame = make_frame(9, rig.clock.now())
+    rig.perception.view = PerceptionView(seq=9, stamp=camera.frame.stamp, frame=camera.frame)
+    plain = tree_of(rig, _SlowLeaf(rig.clock, 0.4), MonitorPerception("fresh2", ctx=rig.ctx,
+                                                                      max_age_s=0.1))
+    plain.tick()
+    assert plain.root.status == Status.FAILURE
 
 
 def _lagging_feed(rig, camera, lag_ticks, camera_stops_at=None, results_stop_at=None):

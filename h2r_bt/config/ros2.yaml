@@ -6,6 +6,13 @@
 
 base_frame: panda_link0             # frame_id of base-frame poses and wrenches
 
+# CPython's GIL switch interval in the `h2r ros` processes (s; Python's default is 0.005). Their
+# threads (rclpy executors, perception workers, the tree, the sim) release the GIL in every
+# numpy linalg call and rcl wait, and then wait up to one interval to get it back while another
+# thread computes: with 5 ms the executive's 100 Hz loop, joint-state callbacks and camera
+# pairing fell 0.1-1.5 s behind on 2 cores (stale aborts, watchdog faults); 0.5 ms keeps up.
+gil_switch_interval_s: 0.0005
+
 nodes:
   executive: h2r_executive        # `h2r ros run`: Ros2Robot + Ros2Camera + Ros2Clock
   sim: h2r_sim_bridge             # `h2r ros sim`

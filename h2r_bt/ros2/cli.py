@@ -67,7 +67,7 @@ def start_pose_override(cfg: dict) -> list[str]:
 
 
 def _sim(args: argparse.Namespace, cfg: dict) -> int:
-    from h2r_bt.ros2.node import RosNode
+    from h2r_bt.ros2.node import RosNode, gil_switch_interval
     from h2r_bt.ros2.sim_bridge import SimBridge
 
     if args.fast:
@@ -78,7 +78,7 @@ def _sim(args: argparse.Namespace, cfg: dict) -> int:
         raise H2RError(f"h2r ros sim needs the simulation (sim.world): {exc}") from None
     world = HandoverWorld(args.scenario, seed=args.seed, resolution=args.resolution,
                           overrides=args.overrides, sim_overrides=start_pose_override(cfg))
-    with world, RosNode(str(get(cfg, "nodes.sim"))) as ros:
+    with gil_switch_interval(cfg), world, RosNode(str(get(cfg, "nodes.sim"))) as ros:
         bridge = SimBridge(world, ros, cfg)
         rtf = bridge.real_time_factor
         print(f"h2r ros sim: scenario {args.scenario} seed {args.seed} on "
@@ -111,15 +111,16 @@ def _perceive(args: argparse.Namespace, cfg: dict) -> int:
 
     from h2r_bt.ros2.camera import Ros2Camera
     from h2r_bt.ros2.clock import Ros2Clock
-    from h2r_bt.ros2.node import RosNode
+    from h2r_bt.ros2.node import RosNode, gil_switch_interval
     from h2r_bt.ros2.perception_node import PerceptionNode
     from h2r_bt.ros2.robot import JointStatePose
     from perception.build import build_pipeline
 
     if args.sim_time:
         cfg["clock"]["use_sim_time"] = True
-    with RosNode(str(get(cfg, "nodes.perception")), use_sim_time=bool(get(cfg, "clock.use_sim_time")),
-                 threads=int(get(cfg, "run.spin_threads"))) as ros:
+    with gil_switch_interval(cfg), \
+            RosNode(str(get(cfg, "nodes.perception")), use_sim_time=bool(get(cfg, "clock.use_sim_time")),
+                    threads=int(get(cfg, "run.spin_threads"))) as ros:
         source = str(get(cfg, "camera.pose.source"))
         pose = JointStatePose(ros.node, cfg) if source == "forward_kinematics" else None
         camera = Ros2Camera(ros.node, cfg, pose_source=pose)

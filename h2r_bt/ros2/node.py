@@ -8,11 +8,14 @@ snapshots and publishes. ``use_sim_time`` makes the node clock follow ``/clock``
 
 from __future__ import annotations
 
+import sys
 import threading
-from typing import Optional, Sequence
+from contextlib import contextmanager
+from typing import Iterator, Optional, Sequence
 
 import rclpy
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy_impl
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -27,6 +30,21 @@ _DURABILITY = {"volatile": DurabilityPolicy.VOLATILE, "transient_local": Durabil
 def load_ros2_config(overrides: Sequence[str] = ()) -> dict:
     """``h2r_bt/config/ros2.yaml`` with ``key.path=value`` overrides applied."""
     return load_config("ros2", overrides)
+
+
+@contextmanager
+def gil_switch_interval(cfg: dict) -> Iterator[None]:
+    """Run the block with ``gil_switch_interval_s`` from ros2.yaml as the process's GIL switch
+    interval (why: the yaml's comment), then restore the previous one."""
+    seconds = float(cfg["gil_switch_interval_s"])
+    if not seconds > 0:
+        raise H2RError(f"ros2.yaml gil_switch_interval_s: {seconds!r}, expected seconds > 0")
+    previous = sys.getswitchinterval()
+    sys.setswitchinterval(seconds)
+    try:
+        yield
+    finally:
+        sys.setswitchinterval(previous)
 
 
 def qos(spec: dict) -> QoSProfile:
@@ -66,6 +84,11 @@ class RosNode:
             self.executor.spin()
         except (ExternalShutdownException, rclpy.executors.ShutdownException):
             pass
+        except _rclpy_impl.RCLError:
+            # close() shut the context down while the executor was building its wait set:
+            # the same end of spinning, reported by rcl instead of rclpy
+            if self.context.ok():
+                raise
 
     @property
     def ok(self) -> bool:

@@ -60,6 +60,12 @@ class RosRun:
 
     def run(self, max_time: Optional[float] = None) -> dict:
         """Open the ports, wait for data, tick until done; return the result summary."""
+        from h2r_bt.ros2.node import gil_switch_interval
+
+        with gil_switch_interval(self.ros_cfg):
+            return self._run(max_time)
+
+    def _run(self, max_time: Optional[float]) -> dict:
         from h2r_bt import loader
         from h2r_bt.behaviours.context import make_context
         from h2r_bt.behaviours.motion_adapter import ControlMotion

@@ -258,11 +258,17 @@ def hammer(rng, L, wmax, step, na):
     return s
 
 
+DUMBBELL_HANDLE = 0.015  # m of handle where grasp centres may lie (a handle radius off each head)
+
+
 def dumbbell(rng, L, wmax, step, na):
     s = ShapeSample("dumbbell", [])
-    L = max(L, 0.06)
     rh = _u(rng, 0.005, min(0.015, wmax / 2))
     re = rh * _u(rng, 1.8, 3.0)
+    # Long enough that the handle shows between the heads (generator v5). Before, a short one's
+    # heads merged into one blob and its handle grasps lay beside it, in the air (14 of the 16
+    # dumbbells the one-run weights missed on the held-out split). The same random draws.
+    L = max(L, 0.06, 4 * re + 2 * rh + DUMBBELL_HANDLE)
     s.parts.append(Part(CYLINDER, (rh, L / 2 - re, 0), (0, 0, re), _quat_y90()))
     for sx in (-1, 1):
         s.parts.append(Part(SPHERE, (re, 0, 0), (sx * (L / 2 - re), 0, re)))

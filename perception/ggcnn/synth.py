@@ -33,10 +33,12 @@ from perception.ggcnn.grasp import Grasp
 # 2: object orientations rendered (scene geom_sameframe fix); 3: mostly visible clutter labelled;
 # 4: every clutter grasp whose whole opening (both jaw tips) is in the frame is labelled (cut-off clutter too),
 #    and a banana's end segments carry grasps like its middle ones.
-GENERATOR_VERSION = 4
+# 5: a dumbbell (held-out family) is long enough for its handle to show between the heads.
+GENERATOR_VERSION = 5
 # The random stream of a sample is seeded with SCENE_VERSION, not GENERATOR_VERSION: versions 3
 # and 4 only added labels, so every seed still renders the same scene as in version 2 (old and new
-# weights and labels are compared on the same images). Bump it when the scenes change.
+# weights and labels are compared on the same images). Bump it when the scenes change. Version 5
+# changed only the dumbbells' length, with the same random draws: every other image is the same.
 SCENE_VERSION = 2
 
 

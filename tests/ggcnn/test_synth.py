@@ -79,3 +79,21 @@ def test_hammer_head_and_banana_ends_carry_their_grasps(cfg):
     assert found >= 3
     b = shapes.banana(np.random.default_rng(5), 0.15, 0.05, 0.004, 12)
     assert len(b.points) == len(b.parts)
+
+
+def test_dumbbell_handle_shows_and_its_grasps_lie_on_it(cfg):
+    """Generator v5: however short the drawn length, a dumbbell's handle shows between its heads
+    and every handle grasp (closing across the bar) is on the bar, clear of both heads."""
+    from perception.ggcnn import shapes
+
+    rng = np.random.default_rng(11)
+    for longest in np.linspace(0.02, 0.2, 40):
+        d = shapes.dumbbell(rng, float(longest), 0.065, 0.004, 12)
+        bar, heads = d.parts[0], d.parts[1:]
+        rh, re = bar.size[0], heads[0].size[0]
+        assert bar.size[1] > 0  # the bar's half-length between the head centres
+        inner = min(abs(h.pos[0]) for h in heads) - re  # where the heads begin, from the middle
+        assert inner >= rh + shapes.DUMBBELL_HANDLE / 2 - 1e-9
+        on_bar = [p for p, cl in zip(d.points, d.closings) if abs(cl[1]) > 0.99
+                  and abs(p[2] - (re + rh)) < 1e-9]
+        assert on_bar and all(abs(p[0]) <= inner - rh + 1e-9 for p in on_bar)

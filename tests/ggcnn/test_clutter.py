@@ -109,7 +109,7 @@ def test_min_visible_share_restores_the_v3_rule(generator, cfg):
 
 def test_generated_samples_store_clutter_labels_on_clutter_pixels(generator, cfg):
     """Seeded samples: some clutter gets labels, off the object; the scenes are those of version 2."""
-    assert GENERATOR_VERSION == 4 and SCENE_VERSION == 2
+    assert GENERATOR_VERSION == 5 and SCENE_VERSION == 2  # v5 changed only held-out dumbbells
     found = 0
     for index in range(20):
         s = generator.sample(1001, index, cfg["data"]["train_families"][index % 9])

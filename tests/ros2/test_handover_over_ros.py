@@ -50,6 +50,12 @@ def sim_process():
 def test_open_loop_handover_over_ros(cfg, sim_process):
     cfg["clock"]["use_sim_time"] = True
     cfg["run"]["wait_for_data_s"] = 60.0  # the sim process imports MuJoCo and builds its world first
+    # The 0.25 s wall-clock joint-state watchdog guards a real robot link; here the "robot" is a
+    # simulator process that CI's second slow sweep shares two cores with, and a 0.3-0.7 s
+    # scheduling gap faulted it (one recovery, in 1 of 4 loaded runs). The watchdog itself is
+    # tested in test_robot.py; this test is about the ROS path of a whole handover.
+    cfg["robot"]["watchdog"]["max_age_s"] = 1.0
+    cfg["robot"]["watchdog"]["max_gripper_age_s"] = 1.0
     run = RosRun(REPO_ROOT / "trees" / "handover.yaml", cfg,
                  pipeline_factory=lambda clock, robot_cfg, pcfg: build_pipeline(
                      pcfg, clock=clock, mode="concurrent", robot_cfg=robot_cfg, predict=centre_predict))

@@ -40,10 +40,10 @@ class Running(H2RBehaviour):
 )
 class WaitFor(H2RBehaviour):
     def initialise(self):
-        self.started = self.ctx.clock.now()
+        self.started = self.now()
 
     def update(self):
-        elapsed = self.ctx.clock.now() - self.started
+        elapsed = self.now() - self.started
         if elapsed >= self.p.duration_s:
             self.feedback_message = ""
             return Status.SUCCESS

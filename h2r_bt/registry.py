@@ -25,14 +25,14 @@ Subclass :class:`H2RBehaviour` and decorate it::
     )
     class WaitForObject(H2RBehaviour):
         def initialise(self):
-            self.started = self.ctx.clock.now()          # the injected clock, never wall time
+            self.started = self.now()                     # the injected clock, never wall time
 
         def update(self):
             det = self.read("perception/detection")     # None when the key is not set
             if det is not None and det.score >= self.p.min_score:
                 self.write("handover/target", det)
                 return py_trees.common.Status.SUCCESS
-            if self.ctx.clock.now() - self.started > self.p.timeout_s:
+            if self.now() - self.started > self.p.timeout_s:
                 self.feedback_message = "no object (detection fail)"
                 return py_trees.common.Status.FAILURE
             return py_trees.common.Status.RUNNING
@@ -229,6 +229,10 @@ class Context:
     # The clock's reading when the executive began the current tick (None between ticks): every
     # behaviour of one tick decides at this one time, however long the tick itself takes.
     tick_time: Optional[float] = None
+
+    def now(self) -> float:
+        """The time behaviours decide at: the tick's (``tick_time``) during a tick, else the clock's."""
+        return float(self.clock.now() if self.tick_time is None else self.tick_time)
 
 
 @dataclass(frozen=True)
@@ -460,7 +464,7 @@ class H2RBehaviour(py_trees.behaviour.Behaviour):
     """Base class for registered leaves: parameters, context and remappable blackboard keys.
 
     Subclasses implement the usual py_trees methods (``initialise``, ``update``, ``terminate``)
-    and use ``self.p``, ``self.ctx``, ``self.read``/``self.write``. ``terminate`` may be called
+    and use ``self.p``, ``self.ctx``, ``self.now()``, ``self.read``/``self.write``. ``terminate`` may be called
     more than once (nested parallels, shutdown): keep it idempotent.
     """
 
@@ -499,6 +503,12 @@ class H2RBehaviour(py_trees.behaviour.Behaviour):
         for k in declared_writes:  # a writer may also read back what it wrote
             self.blackboard.register_key("/" + self.keys[k], access=py_trees.common.Access.READ)
             self.blackboard.register_key("/" + self.keys[k], access=py_trees.common.Access.WRITE)
+
+    def now(self) -> float:
+        """The time this tick decides at (:attr:`Context.tick_time`): a slow behaviour early in a
+        tick (a reach rollout) does not age what the later ones judge. Outside the executive's
+        ticks, the clock itself."""
+        return self.ctx.now()
 
     def key(self, declared: str) -> str:
         """The actual blackboard key for a declared one (after remapping)."""

@@ -109,7 +109,7 @@ _KINDS = [
                "time, s)", range=(0.0, None)),),
         "FAILURE (and stop the child) once the child has run for duration_s on the injected "
         "clock; otherwise the child's status.",
-        lambda name, child, p, ctx: ClockTimeout(name, child, p["duration_s"], ctx.clock),
+        lambda name, child, p, ctx: ClockTimeout(name, child, p["duration_s"], ctx),  # ctx.now(): the tick's time
     ),
     Kind(
         "retry", "decorator",

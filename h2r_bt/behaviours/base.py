@@ -84,13 +84,6 @@ class H2RBehaviour(registry.H2RBehaviour):
         """Called once when it stops: success, failure or interruption (override)."""
 
     # -- helpers -------------------------------------------------------------------------------
-    def now(self) -> float:
-        """The time this tick decides at (:attr:`~h2r_bt.registry.Context.tick_time`): a slow
-        behaviour early in a tick (a reach rollout) does not age the view the later ones
-        judge. Outside the executive's ticks, the clock itself."""
-        t = self.ctx.tick_time
-        return float(self.ctx.clock.now() if t is None else t)
-
     def read(self, declared: str, default: Any = None) -> Any:
         value = super().read(declared, default)
         return default if value is None else value

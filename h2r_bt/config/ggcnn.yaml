@@ -2,7 +2,7 @@
 # Every tunable of perception/ggcnn lives here; paths are relative to the repository root.
 
 model:
-  arch: ggcnn                     # ggcnn (62k params, RSS 2018) | ggcnn2 (66k, dilated)
+  arch: ggcnn2                    # ggcnn (62k params, RSS 2018) | ggcnn2 (66k, dilated: the shipped weights, MODEL_CARD.md)
   input_size: 300                 # px, square network input
   weights: perception/ggcnn/weights/ggcnn_synth.pt   # shipped weights, loaded by default
   width_scale: 150.0              # px: the width head predicts width_px / width_scale
@@ -97,14 +97,15 @@ data:
   extra_train_families: [compound]
 
 train:
-  seed: 1
+  seed: 2                         # the shipped weights' seed (seeds 1-3 of this recipe in MODEL_CARD.md)
   epochs: 4
   batch_size: 8
   learning_rate: 0.002
   crop: 96                        # px (network resolution), random training crops (multiple of 12) around the object
   # Phases trained one after the other in one run, each with its own cosine decay; a phase's
   # omitted keys come from epochs/crop/learning_rate above. [] (or --epochs N): one phase of those.
-  # Default: the from-scratch recipe (model card, run s3: 38 min on 2 shared cores, val-1000 91.1 %).
+  # Default: the from-scratch recipe of the shipped weights (model card: GG-CNN2, seed 2, 29 min of
+  # training on 2 shared cores; val-1000 90.5 %, held-out 89.25 %).
   phases:
     - {epochs: 7, crop: 96, learning_rate: 0.002}
     - {epochs: 2, crop: 144, learning_rate: 0.0004}

@@ -11,7 +11,7 @@ import torch
 from h2r_bt.errors import H2RError
 from perception.ggcnn import GraspNet, WeightsError, convert, load_network
 from perception.ggcnn.backends import BACKENDS, make_backend, max_difference
-from perception.ggcnn.model import GGCNN
+from perception.ggcnn.model import GGCNN, build
 
 
 def _probe():
@@ -63,14 +63,16 @@ def test_missing_and_bad_weights_are_clear_errors(tmp_path, cfg):
     assert issubclass(WeightsError, H2RError)
 
 
-def test_every_backend_matches_torch(seeded_weights):
-    net, _ = load_network(seeded_weights)
+@pytest.mark.parametrize("arch", ["ggcnn", "ggcnn2"])
+def test_every_backend_matches_torch(arch):
+    torch.manual_seed(0)
+    net = build(arch).eval()
     x = _probe()
     ref = make_backend("torch", net, 1, 300)(x)
     for name in BACKENDS:
         out = make_backend(name, net, 1, 300)(x)
         assert [o.shape for o in out] == [(300, 300)] * 4
-        assert max_difference(ref, out) <= 1e-4, name
+        assert max_difference(ref, out) <= 1e-4, (arch, name)
 
 
 def test_predict_contract(seeded_weights):

@@ -183,15 +183,17 @@ class SelectGrasp(H2RBehaviour, OutcomeMixin):
     With ``fit_object`` the grasp is fitted to the object's measured extent between the fingers
     in the newest frame (:func:`object_extent`): its width is raised until the fingers, which sit
     symmetrically about the TCP, pass either side of it with ``span_margin`` to spare; with
-    ``centre_on_object`` it is also moved along the closing axis to the extent's middle (off by
-    default: the move takes the fingers away from where perception checked them against the
-    person; on side-left with the 70 % GG-CNN weights it led to a contact) (GG-CNN's grasp pixel
-    can sit off the middle, its width plus the gripper's width margin can be narrower than the
-    object; the opening stays capped at the gripper's maximum). Without it the grasp is still
-    centred as a fallback when the symmetric opening is more than the gripper opens but the
-    centred one is not (move-after-start: 8 mm off the middle of the spam can, the capped
-    opening put the near finger 2 mm from it, it was loaded alone as the fingers closed and
-    tripped the contact reflex). The human-clearance check below runs on the fitted grasp.
+    ``centre_on_object`` (the default) it is also moved along the closing axis to the extent's
+    middle (GG-CNN's grasp pixel can sit off the middle, its width plus the gripper's width
+    margin can be narrower than the object; the opening stays capped at the gripper's maximum).
+    Off centre, the fingers reach the object one at a time and the near one pushes alone against
+    the person's hold: side-left with the GG-CNN2 weights, a grasp 6 mm off the custard box's
+    middle, 25 N on the hand, contact reflex (with the earlier 70 % GG-CNN weights it was the
+    centring that led to a contact there; the human-clearance check below runs on the fitted
+    grasp either way). Without it the grasp is still centred as a fallback when the symmetric
+    opening is more than the gripper opens but the centred one is not (move-after-start: 8 mm
+    off the middle of the spam can, the capped opening put the near finger 2 mm from it, it was
+    loaded alone as the fingers closed and tripped the contact reflex).
     A mean grasp whose gripper volume (fingers, the gap between them, the hand, swept from the
     TCP) comes within ``min_clearance`` m of a human point in the newest frame is not taken
     either (the same check as MonitorHumanProximity; negative: off).
@@ -213,8 +215,8 @@ class SelectGrasp(H2RBehaviour, OutcomeMixin):
         "fit_object": (bool, True, "centre the fingers on the object's measured extent "
                                    "between them and open at least that wide ..."),
         "span_margin": (float, 0.01, "... plus this (m, both sides together)"),
-        "centre_on_object": (bool, False, "also move the grasp to the middle of that extent "
-                                          "along the closing axis"),
+        "centre_on_object": (bool, True, "also move the grasp to the middle of that extent "
+                                         "along the closing axis"),
         "max_too_wide": (int, 3, "grasp fail after this many windows in a row whose object "
                                  "is wider than the gripper opens"),
         "reach_middle": (bool, True, "move the grasp deeper along the approach so the "

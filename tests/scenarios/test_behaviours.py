@@ -659,12 +659,12 @@ def test_select_grasp_centres_the_fingers_on_the_object_and_opens_for_it():
     assert grasp.width == pytest.approx(0.03, abs=0.002)  # this fake opens to the width
 
 
-def test_select_grasp_opens_the_fingers_for_the_object_about_the_tcp_by_default():
+def test_select_grasp_without_centring_opens_the_fingers_for_the_object_about_the_tcp():
     # GG-CNN's grasp sits 5 mm off the middle of a 2 cm face and asks for 1 cm: the grasp stays,
     # the fingers open to twice the far side's 1.5 cm + span_margin
     rig = make_rig()
-    statuses = _present_face(rig, SelectGrasp("select", ctx=rig.ctx, span_margin=0.01),
-                             0.01, 0.005, 0.01)
+    select = SelectGrasp("select", ctx=rig.ctx, span_margin=0.01, centre_on_object=False)
+    statuses = _present_face(rig, select, 0.01, 0.005, 0.01)
     assert statuses[-1] == Status.SUCCESS
     grasp = bb(keys.GRASP)
     assert grasp.position[1] == pytest.approx(0.005, abs=1e-9)
@@ -677,8 +677,8 @@ def test_select_grasp_centres_when_the_symmetric_opening_is_more_than_the_grippe
     # on the object); centred they need 5 + 1 = 6 cm, so the grasp moves to the middle even with
     # centre_on_object off
     rig = make_rig()
-    statuses = _present_face(rig, SelectGrasp("select", ctx=rig.ctx, span_margin=0.01),
-                             0.025, 0.01, 0.04, shape=(48, 320), max_opening=0.07)
+    select = SelectGrasp("select", ctx=rig.ctx, span_margin=0.01, centre_on_object=False)
+    statuses = _present_face(rig, select, 0.025, 0.01, 0.04, shape=(48, 320), max_opening=0.07)
     assert statuses[-1] == Status.SUCCESS
     grasp = bb(keys.GRASP)
     assert grasp.position[1] == pytest.approx(0.0, abs=0.002)

@@ -169,6 +169,31 @@ def object_front(view, T_grasp: np.ndarray, volume: dict, stride: int = 2,
             float(np.percentile(y, 100.0 - percentile) - np.percentile(y, percentile)))
 
 
+def hand_intrusion(view, T_grasp: np.ndarray, volume: dict, margin: float, stride: int = 2,
+                   outliers: int = 2) -> float:
+    """How far (m) the object reaches into the path of the hand body behind the fingers at this
+    grasp, ``margin`` included; 0.0 when it stays clear (or none of it is seen).
+
+    The object's points in the TCP frame (z = approach) within the hand's footprint
+    (``hand_depth`` x ``hand_width``, grown by ``margin``) and behind ``finger_length`` minus
+    ``margin``: the hand sweeps through them on the way in (the fingers' own path is
+    :func:`object_extent`'s). The answer is the depth past that face of the deepest point after
+    the ``outliers`` deepest (the odd noisy pixel does not count): backing the grasp off along
+    the approach by it clears the hand. A grasp near the far end of an object that reaches back
+    toward the robot otherwise stubs the hand on it (palm, GG-CNN2 weights: the spam can 3 mm
+    into the hand's path, 29 N, contact reflex).
+    """
+    base = object_points(view, stride)
+    if base is None:
+        return 0.0
+    local = (base - T_grasp[:3, 3]) @ T_grasp[:3, :3]
+    face = -volume["finger_length"] + margin
+    inside = (np.abs(local[:, 0]) <= volume["hand_depth"] / 2 + margin) \
+        & (np.abs(local[:, 1]) <= volume["hand_width"] / 2 + margin) & (local[:, 2] < face)
+    past = np.sort(face - local[inside, 2])
+    return float(past[-1 - outliers]) if past.size > outliers else 0.0
+
+
 @register_behaviour("SelectGrasp")
 class SelectGrasp(H2RBehaviour, OutcomeMixin):
     """Collect a window of grasps from consecutive fresh frames, filter, write the mean.
@@ -227,6 +252,10 @@ class SelectGrasp(H2RBehaviour, OutcomeMixin):
                                      "nearer a person than min_clearance (m); not while "
                                      "the object is within ..."),
         "reach_border_px": (int, 6, "... this of the image border (its width is unknown)"),
+        "hand_margin": (float, 0.005, "the object seen must stay this far from the hand body's "
+                                      "path behind the fingers (m) ..."),
+        "max_backoff": (float, 0.02, "... the grasp backs off along the approach by at most "
+                                     "this for it; farther: no grasp (m)"),
         "timeout_s": (float, 30.0, "detection fail when no window is accepted in time (s)"),
         "max_age_s": (float, 0.2, "frames older than this do not count (s)"),
     }
@@ -311,7 +340,10 @@ class SelectGrasp(H2RBehaviour, OutcomeMixin):
         ``reach_border_px`` (its width there is not measured). Squeezed in front of its
         middle a round fruit is pushed out of the closing fingers (lemon, pear: "closed on
         nothing" after the person let go).
-        Then the width fit (:meth:`fit_width`) at that depth.
+        Then the width fit (:meth:`fit_width`) at that depth. A depth whose hand body would
+        meet the object (:func:`hand_intrusion`, ``hand_margin``) is skipped too; at GG-CNN's
+        own depth the grasp then backs off along the approach until the hand clears it, by at
+        most ``max_backoff`` (``depth`` < 0 in the timeline), else there is no grasp.
         """
         from dataclasses import replace
 
@@ -333,8 +365,10 @@ class SelectGrasp(H2RBehaviour, OutcomeMixin):
             fitted, wide, info = self.fit_width(replace(result, grasp=deeper), view, state)
             if fitted.grasp is None:
                 continue
+            T_d, width = self.motion.grasp_to_tcp(fitted.grasp, state)
+            if hand_intrusion(view, T_d, self.volume, p["hand_margin"]) > 0.0:
+                continue
             if p["min_clearance"] >= 0 and view.human_mask is not None:
-                T_d, width = self.motion.grasp_to_tcp(fitted.grasp, state)
                 clearance, _ = human_clearance(view, T_d, width, state.T_base_ee, self.volume,
                                                grown_m=self.volume["grown_m"])
                 if clearance < p["min_clearance"]:
@@ -342,8 +376,22 @@ class SelectGrasp(H2RBehaviour, OutcomeMixin):
             self.timeline.add(self.now(), "grasp_fitted", depth=round(depth, 4), **info)
             return fitted, wide
         fitted, wide, info = self.fit_width(result, view, state)
+        backoff = 0.0
+        if fitted.grasp is not None:
+            T_f, _ = self.motion.grasp_to_tcp(fitted.grasp, state)
+            backoff = hand_intrusion(view, T_f, self.volume, p["hand_margin"])
+            if 0.0 < backoff <= p["max_backoff"]:
+                backed = replace(grasp, position=np.asarray(grasp.position) - backoff * T_grasp[:3, 2])
+                fitted, wide, info = self.fit_width(replace(result, grasp=backed), view, state)
+                if fitted.grasp is not None:
+                    T_f, _ = self.motion.grasp_to_tcp(fitted.grasp, state)
+                    if hand_intrusion(view, T_f, self.volume, p["hand_margin"]) > 1e-4:
+                        backoff = np.inf  # centring on the shallower extent moved it back in
+            if backoff > p["max_backoff"]:
+                return replace(result, grasp=None,
+                               reason="the hand would hit the object behind the fingers"), False
         if info:
-            self.timeline.add(self.now(), "grasp_fitted", depth=0.0, **info)
+            self.timeline.add(self.now(), "grasp_fitted", depth=round(-backoff, 4) + 0.0, **info)
         return fitted, wide
 
     def fit_width(self, result, view, state):

@@ -621,11 +621,12 @@ def test_track_grasp_follows_an_object_sliding_out_of_view():
 
 
 def _present_face(rig, select, half_width, grasp_y, grasp_width, frames=5, shape=(48, 64),
-                  max_opening=None):
+                  max_opening=None, near_depth=None):
     """Tick ``select`` over ``frames`` fresh frames of an object face ``2 * half_width`` m wide
     (a column band at 0.45 m) with GG-CNN's grasp at ``grasp_y``; statuses per tick. The fake
     motion's TCP: y = the closing axis (R's x); it opens to the grasp's width, at most
-    ``max_opening``."""
+    ``max_opening``. ``near_depth``: the band's top 11 rows (0.7 cm, in the hand's footprint)
+    are a part of the object at that depth, reaching back toward the robot."""
 
     rig.motion.grasp_to_tcp = closing_axis_grasp_to_tcp(max_opening)
     tree = tree_of(rig, select)
@@ -638,6 +639,8 @@ def _present_face(rig, select, half_width, grasp_y, grasp_width, frames=5, shape
     for i in range(frames):
         g = make_grasp([0.45, grasp_y, 0.3], seq=i, stamp=rig.clock.now(), width=grasp_width)
         f = make_frame(i, rig.clock.now(), 0.45, shape=shape)
+        if near_depth is not None:
+            f.depth[:11][mask[:11]] = near_depth
         rig.perception.view = PerceptionView(seq=i, stamp=f.stamp, frame=f, grasp=g,
                                              object_mask=mask,
                                              object_centroid=np.array([0.45, 0.0, 0.3]))
@@ -684,6 +687,34 @@ def test_select_grasp_centres_when_the_symmetric_opening_is_more_than_the_grippe
     assert grasp.position[1] == pytest.approx(0.0, abs=0.002)
     assert 0.058 <= grasp.width <= 0.07
     assert rig.timeline.first("grasp_fitted")["centred"] is True
+
+
+def test_select_grasp_backs_off_until_the_hand_clears_the_object():
+    # a part of the object 6 cm nearer the robot than the grasp point, in the hand's footprint:
+    # the hand's face sits 5.4 cm behind the TCP, so with the 5 mm hand_margin it would come
+    # 1.1 cm into that part; the grasp backs off along the approach (base +x) by that much
+    rig = make_rig()
+    statuses = _present_face(rig, SelectGrasp("select", ctx=rig.ctx, span_margin=0.01),
+                             0.01, 0.0, 0.03, near_depth=0.39)
+    assert statuses[-1] == Status.SUCCESS
+    assert bb(keys.GRASP).position[0] == pytest.approx(0.45 - 0.011, abs=5e-4)
+    assert rig.timeline.first("grasp_fitted")["depth"] == pytest.approx(-0.011, abs=5e-4)
+
+
+def test_select_grasp_refuses_a_grasp_whose_hand_would_hit_the_object():
+    # 8 cm nearer: backing off 3.1 cm is more than max_backoff (2 cm), so no grasp is taken
+    rig = make_rig()
+    statuses = _present_face(rig, SelectGrasp("select", ctx=rig.ctx, span_margin=0.01),
+                             0.01, 0.0, 0.03, near_depth=0.37)
+    assert Status.SUCCESS not in statuses
+    assert rig.timeline.first("grasp_window_rejected")["reason"] == \
+        "the hand would hit the object behind the fingers"
+    # the same object without that part: the grasp is taken where GG-CNN put it
+    rig = make_rig()
+    statuses = _present_face(rig, SelectGrasp("select", ctx=rig.ctx, span_margin=0.01),
+                             0.01, 0.0, 0.03)
+    assert statuses[-1] == Status.SUCCESS
+    assert bb(keys.GRASP).position[0] == pytest.approx(0.45, abs=1e-9)
 
 
 def test_select_grasp_refuses_a_grasp_next_to_a_person():

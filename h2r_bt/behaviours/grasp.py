@@ -124,7 +124,7 @@ class ObjectMotion:
 
 
 def object_extent(view, T_grasp: np.ndarray, volume: dict, stride: int = 2,
-                  percentile: float = 1.0):
+                  percentile: float = 1.0, points: np.ndarray | None = None):
     """``(lo, hi)``: where the object is along the closing axis, in m from the TCP, between the
     fingers' paths at this grasp; None when none of it is seen there.
 
@@ -135,8 +135,10 @@ def object_extent(view, T_grasp: np.ndarray, volume: dict, stride: int = 2,
     (the odd noisy edge pixel does not count). GG-CNN's grasp pixel and width are estimates: the
     fingers, which sit symmetrically about the TCP, can be too narrow for the object or off its
     middle, and a finger then lands on it (or pushes it out of the holding hand).
+    ``points``: :func:`object_points` of ``view`` at ``stride`` when the caller has them already
+    (the same for :func:`object_front` and :func:`hand_intrusion`).
     """
-    base = object_points(view, stride)
+    base = object_points(view, stride) if points is None else points
     if base is None:
         return None
     local = (base - T_grasp[:3, 3]) @ T_grasp[:3, :3]
@@ -149,7 +151,7 @@ def object_extent(view, T_grasp: np.ndarray, volume: dict, stride: int = 2,
 
 
 def object_front(view, T_grasp: np.ndarray, volume: dict, stride: int = 2,
-                 percentile: float = 1.0):
+                 percentile: float = 1.0, points: np.ndarray | None = None):
     """``(front, across)``: where the object's near surface is along the approach in the finger
     pads' strip (m from the TCP, negative: before it) and how wide the object is along the
     closing axis in that strip (m); None when none of it is seen there.
@@ -157,7 +159,7 @@ def object_front(view, T_grasp: np.ndarray, volume: dict, stride: int = 2,
     The strip: the object's points within half a finger width of the TCP across the closing
     axis, at any depth (unlike :func:`object_extent`, which keeps only those the pads pass).
     """
-    base = object_points(view, stride)
+    base = object_points(view, stride) if points is None else points
     if base is None:
         return None
     local = (base - T_grasp[:3, 3]) @ T_grasp[:3, :3]
@@ -170,7 +172,7 @@ def object_front(view, T_grasp: np.ndarray, volume: dict, stride: int = 2,
 
 
 def hand_intrusion(view, T_grasp: np.ndarray, volume: dict, margin: float, stride: int = 2,
-                   outliers: int = 2) -> float:
+                   outliers: int = 2, points: np.ndarray | None = None) -> float:
     """How far (m) the object reaches into the path of the hand body behind the fingers at this
     grasp, ``margin`` included; 0.0 when it stays clear (or none of it is seen).
 
@@ -183,7 +185,7 @@ def hand_intrusion(view, T_grasp: np.ndarray, volume: dict, margin: float, strid
     toward the robot otherwise stubs the hand on it (palm, GG-CNN2 weights: the spam can 3 mm
     into the hand's path, 29 N, contact reflex).
     """
-    base = object_points(view, stride)
+    base = object_points(view, stride) if points is None else points
     if base is None:
         return 0.0
     local = (base - T_grasp[:3, 3]) @ T_grasp[:3, :3]
@@ -351,9 +353,10 @@ class SelectGrasp(H2RBehaviour, OutcomeMixin):
         grasp = result.grasp
         state = self.state()
         T_grasp, _ = self.motion.grasp_to_tcp(grasp, state)
+        points = object_points(view)  # lifted once: every fit below looks at the same frame
         shift = 0.0
         if p["reach_middle"] and not touches_border(view.object_mask, p["reach_border_px"]):
-            front = object_front(view, T_grasp, self.volume)
+            front = object_front(view, T_grasp, self.volume, points=points)
             if front is not None:
                 shift = float(np.clip(front[0] + front[1] / 2 + p["reach_margin"], 0.0,
                                       p["max_reach"]))
@@ -362,11 +365,11 @@ class SelectGrasp(H2RBehaviour, OutcomeMixin):
         for depth in depths:
             deeper = replace(grasp, position=np.asarray(grasp.position)
                              + depth * T_grasp[:3, 2])
-            fitted, wide, info = self.fit_width(replace(result, grasp=deeper), view, state)
+            fitted, wide, info = self.fit_width(replace(result, grasp=deeper), view, state, points)
             if fitted.grasp is None:
                 continue
             T_d, width = self.motion.grasp_to_tcp(fitted.grasp, state)
-            if hand_intrusion(view, T_d, self.volume, p["hand_margin"]) > 0.0:
+            if hand_intrusion(view, T_d, self.volume, p["hand_margin"], points=points) > 0.0:
                 continue
             if p["min_clearance"] >= 0 and view.human_mask is not None:
                 clearance, _ = human_clearance(view, T_d, width, state.T_base_ee, self.volume,
@@ -375,17 +378,17 @@ class SelectGrasp(H2RBehaviour, OutcomeMixin):
                     continue
             self.timeline.add(self.now(), "grasp_fitted", depth=round(depth, 4), **info)
             return fitted, wide
-        fitted, wide, info = self.fit_width(result, view, state)
+        fitted, wide, info = self.fit_width(result, view, state, points)
         backoff = 0.0
         if fitted.grasp is not None:
             T_f, _ = self.motion.grasp_to_tcp(fitted.grasp, state)
-            backoff = hand_intrusion(view, T_f, self.volume, p["hand_margin"])
+            backoff = hand_intrusion(view, T_f, self.volume, p["hand_margin"], points=points)
             if 0.0 < backoff <= p["max_backoff"]:
                 backed = replace(grasp, position=np.asarray(grasp.position) - backoff * T_grasp[:3, 2])
-                fitted, wide, info = self.fit_width(replace(result, grasp=backed), view, state)
+                fitted, wide, info = self.fit_width(replace(result, grasp=backed), view, state, points)
                 if fitted.grasp is not None:
                     T_f, _ = self.motion.grasp_to_tcp(fitted.grasp, state)
-                    if hand_intrusion(view, T_f, self.volume, p["hand_margin"]) > 1e-4:
+                    if hand_intrusion(view, T_f, self.volume, p["hand_margin"], points=points) > 1e-4:
                         backoff = np.inf  # centring on the shallower extent moved it back in
             if backoff > p["max_backoff"]:
                 return replace(result, grasp=None,
@@ -394,7 +397,7 @@ class SelectGrasp(H2RBehaviour, OutcomeMixin):
             self.timeline.add(self.now(), "grasp_fitted", depth=round(-backoff, 4) + 0.0, **info)
         return fitted, wide
 
-    def fit_width(self, result, view, state):
+    def fit_width(self, result, view, state, points=None):
         """(``result`` with its grasp fitted to the object's extent between the fingers
         (:func:`object_extent`), wide enough for it plus ``span_margin``; too_wide; the fit's
         figures for the timeline): without a grasp and too_wide True when that is more than
@@ -403,7 +406,7 @@ class SelectGrasp(H2RBehaviour, OutcomeMixin):
 
         grasp = result.grasp
         T_grasp, opening = self.motion.grasp_to_tcp(grasp, state)
-        extent = object_extent(view, T_grasp, self.volume)
+        extent = object_extent(view, T_grasp, self.volume, points=points)
         if extent is None:
             return result, False, {}
         lo, hi = extent

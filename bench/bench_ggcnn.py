@@ -6,7 +6,8 @@ Every backend (``perception.ggcnn.backends.BACKENDS``) is loaded and timed in a 
 process (``--worker NAME``), one after the other, so no backend's thread pool (ONNX Runtime's
 spinning workers, torch's OpenMP team, OpenCV's pool) can slow another: in one process they did
 (torch 364 ms in the old bench, 37 ms alone). Per backend: forward-only ms (the backend call on a
-prepared float32 [1,1,N,N] input: N = 300 / downsample padded to a multiple of 12, 156 for our weights) and full ``GraspNet.predict`` ms on a clean frame and on
+prepared float32 [V,1,N,N] input: the frame's V test-time views, ``inference.views``; N = 300 /
+downsample padded to a multiple of 12, 156 for our weights) and full ``GraspNet.predict`` ms on a clean frame and on
 one with D435-like holes (inpainting), each as median / p99 / mean; the largest raw-output
 difference to plain torch; the speed-up over plain torch. The load average is recorded before
 and after each worker: on a shared machine, quote medians with the load. Accuracy: the Cornell
@@ -69,14 +70,15 @@ def worker(args) -> int:
     cfg = load_config("ggcnn")
     if args.threads:
         cfg["inference"]["threads"] = args.threads
-    from perception.ggcnn.inference import GraspNet, to_network
+    cfg["inference"]["views"] = args.views.split(",")
+    from perception.ggcnn.inference import GraspNet
 
     load0 = os.getloadavg()[0]
     t = time.perf_counter()
     net = GraspNet.load(args.weights, backend=args.worker, cfg=cfg)
     load_s = time.perf_counter() - t
     clean, holes = bench_frames(cfg)
-    x = np.ascontiguousarray(to_network(clean, net.downsample, net.input_scale, float(cfg["preprocess"]["clip"]))[None, None])
+    x = net.network_input(clean)  # [V,1,N,N]: one frame's test-time views (inference.views)
     out = {
         "backend": net.backend_name,
         "network_input": list(x.shape),
@@ -115,6 +117,8 @@ def main() -> int:
     ap.add_argument("--warmup", type=int, default=20)
     ap.add_argument("--threads", type=int, default=None, help="default: ggcnn.yaml inference.threads")
     ap.add_argument("--backends", default=None, help="comma-separated subset (default: all)")
+    ap.add_argument("--views", default=None, help="comma-separated test-time views (default: ggcnn.yaml "
+                    "inference.views; identity: GG-CNN's single pass)")
     ap.add_argument("--no-accuracy", action="store_true", help="skip the held-out accuracy")
     ap.add_argument("--accuracy-only", action="store_true",
                     help="re-score only the held-out accuracy into an existing --out report, keeping its "
@@ -125,6 +129,10 @@ def main() -> int:
     cfg = load_config("ggcnn")
     from perception.ggcnn.backends import BACKENDS
     from perception.ggcnn.inference import default_weights_path
+    from perception.ggcnn.views import check_views
+
+    args.views = ",".join(check_views(args.views.split(",") if args.views else cfg["inference"]["views"]))
+    cfg["inference"]["views"] = args.views.split(",")
 
     args.weights = str(Path(args.weights) if args.weights else default_weights_path(cfg))
     if args.worker:
@@ -153,7 +161,7 @@ def main() -> int:
             raw = Path(tmp) / f"{name}.npy"
             cmd = [sys.executable, str(Path(__file__).resolve()), "--worker", name, "--raw-out", str(raw),
                    "--weights", args.weights, "--iters", str(args.iters), "--warmup", str(args.warmup),
-                   "--threads", str(threads)]
+                   "--threads", str(threads), "--views", args.views]
             p = subprocess.run(cmd, capture_output=True, text=True)
             lines = [ln for ln in p.stdout.splitlines() if ln.startswith("{")]
             if p.returncode != 0 or not lines:
@@ -181,6 +189,7 @@ def main() -> int:
     report = {
         "command": "python " + " ".join(sys.argv),
         "weights": args.weights, "threads": threads, "input": "300x300", "iters": args.iters,
+        "views": list(cfg["inference"]["views"]),
         "isolation": "one fresh process per backend, run one after another",
         "backends": results, "fastest_matching_forward": fastest, "fastest_matching_predict": fastest_predict,
         "goal_ms": 10.0,

@@ -43,8 +43,13 @@ def load_grasp_net(grasp_cfg: dict):
     from perception.ggcnn import GraspNet
 
     gg = load_config("ggcnn", [f"inference.threads={int(grasp_cfg['threads'])}"])
+    if grasp_cfg.get("views") is not None:  # the worker's own choice (perception.yaml grasp.views)
+        from perception.ggcnn.views import check_views
+
+        where = grasp_cfg.child_location("views") if hasattr(grasp_cfg, "child_location") else None
+        gg["inference"]["views"] = list(check_views(grasp_cfg["views"], where))
     backend = grasp_cfg["backend"]
-    key = (str(grasp_cfg["weights"]), int(grasp_cfg["threads"]))
+    key = (str(grasp_cfg["weights"]), int(grasp_cfg["threads"]), str(grasp_cfg.get("views")))
     if backend == "fastest" and key in _FASTEST:
         backend = _FASTEST[key]  # timed once per process
     if backend != "fastest":

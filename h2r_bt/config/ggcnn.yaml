@@ -37,8 +37,13 @@ detect:
 
 inference:
   backend: auto                   # auto | torch | torch_cl | torch_sp | onnxruntime[_sp] | opencv[_sp]
-  auto_order: [onnxruntime_sp, opencv_sp, opencv, onnxruntime, torch_sp, torch_cl]   # fastest first (bench/bench_ggcnn.py); torch last
+  auto_order: [torch_sp, torch_cl, onnxruntime_sp, onnxruntime, opencv_sp, opencv]   # fastest first with the two views (bench/bench_ggcnn.py; one view: onnxruntime_sp ties torch_sp); torch last
   threads: 2                      # intra-op threads for every backend
+  # Test-time views (perception/ggcnn/views.py): the network runs on each of these symmetries of its
+  # input in one batch and the maps are averaged. [identity] = GG-CNN's single pass. rot180 chosen on
+  # val-1000 over flip_lr / flip_ud / all four for the three seeds of the recipe (MODEL_CARD.md);
+  # twice the convolutions. Also what the evaluation scores.
+  views: [identity, rot180]
   match_tolerance: 1.0e-4         # an exported backend is used only if it matches torch this closely
   onnx_opset: 17
   onnx_allow_spinning: false      # ONNX Runtime worker threads sleep between runs (spinning steals the cores)

@@ -159,6 +159,9 @@ grasp:
   fastest_candidates: [onnxruntime_sp, onnxruntime, opencv_sp, torch_cl]   # tried by 'fastest' (each must match torch)
   fastest_trials: 5          # timed predictions per backend
   threads: 2                 # GG-CNN intra-op threads (with overlap_layers false nothing else runs then)
+  views: [identity]          # GG-CNN test-time views for the worker (null: ggcnn.yaml inference.views,
+                             # [identity, rot180]): one pass per frame keeps the worker's latency (the
+                             # rotations above already give each closing direction its own pass)
 
 perceive:                    # h2r perceive defaults
   start_s: 0.3               # first frame this long after the person has presented (arrive ends)

@@ -1,7 +1,8 @@
 """Inference backends for GG-CNN: torch, ONNX Runtime and OpenCV DNN.
 
-Each backend is a callable ``run(x: float32 [1,1,H,W]) -> 4 arrays [H,W]`` (quality, cos, sin,
-width/150, raw). Exported backends are built from the same torch network (ONNX export in memory)
+Each backend is a callable ``run(x: float32 [B,1,H,W]) -> 4 arrays [B,H,W]`` (quality, cos, sin,
+width/150, raw); B, the batch (the test-time views, :mod:`perception.ggcnn.views`), is fixed when
+the backend is made. Exported backends are built from the same torch network (ONNX export in memory)
 and are only used when they match torch within the configured tolerance. Every backend but plain
 ``torch`` fuses the four heads into one convolution; the ``_sp`` ones also rewrite the transposed
 convolutions as sub-pixel convolutions (exact, much faster on CPU; see
@@ -118,7 +119,7 @@ class TorchBackend:
     def __call__(self, x: np.ndarray):
         with torch.inference_mode():
             out = self.net(torch.from_numpy(x))
-        return [o[0, 0].numpy() for o in out]
+        return [o[:, 0].numpy() for o in out]
 
 
 class TorchChannelsLastBackend:
@@ -134,8 +135,8 @@ class TorchChannelsLastBackend:
     def __call__(self, x: np.ndarray):
         with torch.inference_mode():
             out = self.net(torch.from_numpy(x).contiguous(memory_format=torch.channels_last))
-        out = out[0].contiguous().numpy()
-        return [out[i] for i in range(4)]
+        out = out.contiguous().numpy()
+        return [out[:, i] for i in range(4)]
 
 
 class TorchSubPixelBackend(TorchChannelsLastBackend):
@@ -145,13 +146,14 @@ class TorchSubPixelBackend(TorchChannelsLastBackend):
     graph = FastNet
 
 
-def export_onnx(net: torch.nn.Module, size: int, opset: int, subpixel: bool = False) -> bytes:
+def export_onnx(net: torch.nn.Module, size: int, opset: int, subpixel: bool = False, batch: int = 1) -> bytes:
     """The network (heads fused; sub-pixel convolutions if asked) as ONNX bytes.
 
-    Input ``depth`` [1,1,S,S], output ``maps`` [1,4,S,S].
+    Input ``depth`` [B,1,S,S], output ``maps`` [B,4,S,S], B = ``batch`` (fixed: a static graph is
+    what OpenCV DNN and ONNX Runtime optimise best).
     """
     buf = io.BytesIO()
-    dummy = torch.zeros(1, 1, size, size)
+    dummy = torch.zeros(batch, 1, size, size)
     graph = FastNet(net) if subpixel else FusedHeads(net)
     with torch.no_grad(), warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -172,7 +174,7 @@ class OnnxRuntimeBackend:
     subpixel = False
 
     def __init__(self, net: torch.nn.Module, threads: int, size: int, opset: int = 17,
-                 allow_spinning: bool = False, **_):
+                 allow_spinning: bool = False, batch: int = 1, **_):
         import onnxruntime as ort
 
         opts = ort.SessionOptions()
@@ -182,12 +184,12 @@ class OnnxRuntimeBackend:
         opts.add_session_config_entry("session.intra_op.allow_spinning", "1" if allow_spinning else "0")
         opts.add_session_config_entry("session.inter_op.allow_spinning", "1" if allow_spinning else "0")
         opts.graph_optimization_level = ort.GraphOptimizationLevel.ORT_ENABLE_ALL
-        self.sess = ort.InferenceSession(export_onnx(net, size, opset, self.subpixel), opts,
+        self.sess = ort.InferenceSession(export_onnx(net, size, opset, self.subpixel, batch), opts,
                                          providers=["CPUExecutionProvider"])
 
     def __call__(self, x: np.ndarray):
-        out = self.sess.run(None, {"depth": x})[0][0]
-        return [out[i] for i in range(4)]
+        out = self.sess.run(None, {"depth": x})[0]
+        return [out[:, i] for i in range(4)]
 
 
 class OnnxRuntimeSubPixelBackend(OnnxRuntimeBackend):
@@ -201,17 +203,17 @@ class OpenCVBackend:
     name = "opencv"
     subpixel = False
 
-    def __init__(self, net: torch.nn.Module, threads: int, size: int, opset: int = 17, **_):
+    def __init__(self, net: torch.nn.Module, threads: int, size: int, opset: int = 17, batch: int = 1, **_):
         import cv2
 
         cv2.setNumThreads(threads)
-        data = np.frombuffer(export_onnx(net, size, opset, self.subpixel), np.uint8)
+        data = np.frombuffer(export_onnx(net, size, opset, self.subpixel, batch), np.uint8)
         self.net = cv2.dnn.readNetFromONNX(data)
 
     def __call__(self, x: np.ndarray):
         self.net.setInput(x)
-        out = self.net.forward()[0]
-        return [out[i] for i in range(4)]
+        out = self.net.forward()
+        return [out[:, i] for i in range(4)]
 
 
 class OpenCVSubPixelBackend(OpenCVBackend):
@@ -224,11 +226,11 @@ _CLASSES = {c.name: c for c in (TorchBackend, TorchChannelsLastBackend, TorchSub
 
 
 def make_backend(name: str, net: torch.nn.Module, threads: int, size: int, opset: int = 17,
-                 allow_spinning: bool = False):
-    """The named backend (one of :data:`BACKENDS`) for ``net`` at ``size`` x ``size``."""
+                 allow_spinning: bool = False, batch: int = 1):
+    """The named backend (one of :data:`BACKENDS`) for ``net`` on ``batch`` x 1 x ``size`` x ``size``."""
     if name not in _CLASSES:
         raise ValueError(f"unknown backend '{name}' (known: auto, {', '.join(BACKENDS)})")
-    return _CLASSES[name](net, threads, size, opset=opset, allow_spinning=allow_spinning)
+    return _CLASSES[name](net, threads, size, opset=opset, allow_spinning=allow_spinning, batch=batch)
 
 
 def max_difference(a, b) -> float:

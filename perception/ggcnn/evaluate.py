@@ -55,18 +55,22 @@ def evaluate_labels(split, cfg: dict, indices=None) -> dict:
 
 
 def evaluate(net: torch.nn.Module, split, cfg: dict, indices=None, batch: int = 8,
-             input_scale: float | None = None, downsample: int | None = None) -> dict:
+             input_scale: float | None = None, downsample: int | None = None, views=None) -> dict:
     """Cornell accuracy (%) of ``net`` on ``split``: {"accuracy", "n", "per_family": {...}}.
 
-    The frames go through the same preprocessing as :meth:`GraspNet.raw` (``to_network`` /
-    ``from_network``). ``input_scale`` and ``downsample``: the depth scale and resolution factor
-    the network was trained with (default: preprocess.scale and model.downsample).
+    The frames go through the same preprocessing and test-time views as :meth:`GraspNet.raw`
+    (``to_network`` / ``stack_views`` / ``merge_views`` / ``from_network``). ``input_scale`` and
+    ``downsample``: the depth scale and resolution factor the network was trained with (default:
+    preprocess.scale and model.downsample); ``views``: default ``inference.views``.
     """
     from perception.ggcnn.inference import from_network, to_network
+    from perception.ggcnn.views import check_views, merge_views, stack_views
 
     scale = float(cfg["preprocess"]["scale"] if input_scale is None else input_scale)
     ds = int(cfg["model"]["downsample"] if downsample is None else downsample)
     clip = float(cfg["preprocess"]["clip"])
+    views = check_views(cfg["inference"]["views"] if views is None else views)
+    nv = len(views)
     idx = list(range(len(split))) if indices is None else list(indices)
     hits: dict[str, list[bool]] = {}
     was_training = net.training
@@ -74,10 +78,12 @@ def evaluate(net: torch.nn.Module, split, cfg: dict, indices=None, batch: int = 
     with torch.inference_mode():
         for s in range(0, len(idx), batch):
             chunk = idx[s: s + batch]
-            x = np.stack([to_network(split.depth[i].astype(np.float32), ds, scale, clip) for i in chunk])[:, None]
-            outs = [o.numpy() for o in net(torch.from_numpy(np.ascontiguousarray(x)))]
+            x = np.concatenate([stack_views(to_network(split.depth[i].astype(np.float32), ds, scale, clip), views)
+                                for i in chunk])  # [len(chunk) * V, 1, N, N], each image's views together
+            outs = [o.numpy()[:, 0] for o in net(torch.from_numpy(x))]
             for k, i in enumerate(chunk):
-                raw = from_network([o[k, 0] for o in outs], split.depth[i].shape[0], ds)
+                merged = merge_views([o[k * nv:(k + 1) * nv] for o in outs], views)
+                raw = from_network(merged, split.depth[i].shape[0], ds)
                 hits.setdefault(split.family_name(i), []).append(score_maps(raw, split.grasps(i), cfg))
     net.train(was_training)
     return summarise(hits)

@@ -11,6 +11,9 @@ relative depth matters. ``scale`` is the one the weights were trained with (stor
 5 for ours (a +-0.2 m window), 1 (plain metres, GG-CNN's own) for converted original weights. Width in metres: ``width_px * depth_at_grasp / focal_px``
 (:func:`perception.ggcnn.postprocess.width_px_to_metres`).
 
+``inference.views`` (ggcnn.yaml): the network runs on these flips/turns of its input in one batch
+and their maps are averaged (:mod:`perception.ggcnn.views`); ``[identity]`` is GG-CNN's single pass.
+
 There is no random-initialised fallback: missing weights raise :class:`WeightsError`.
 """
 
@@ -25,6 +28,7 @@ import numpy as np
 from h2r_bt.config import REPO_ROOT, load_config
 from perception.ggcnn.backends import BACKENDS, make_backend, max_difference
 from perception.ggcnn.postprocess import GraspMaps, post_process
+from perception.ggcnn.views import check_views, merge_views, stack_views
 from perception.ggcnn.weights import WeightsError, load_network
 
 
@@ -104,8 +108,9 @@ class GraspNet:
     upsampled back; see ``model.downsample`` in ggcnn.yaml for why.
     """
 
-    def __init__(self, net, backend, cfg: dict, meta: dict, weights: Path):
+    def __init__(self, net, backend, cfg: dict, meta: dict, weights: Path, views: tuple[str, ...] = ("identity",)):
         self.net = net
+        self.views = views
         self.backend = backend
         self.cfg = cfg
         self.meta = meta
@@ -120,7 +125,8 @@ class GraspNet:
 
         ``auto`` tries the backends of ``inference.auto_order`` (fastest first, as measured by
         ``bench/bench_ggcnn.py``), keeping the first whose outputs match plain torch within
-        ``inference.match_tolerance`` on a probe image; plain torch is the last resort.
+        ``inference.match_tolerance`` on a probe image; plain torch is the last resort. Every
+        backend runs the batch of ``inference.views``.
         """
         cfg = cfg or load_config("ggcnn")
         path = Path(weights) if weights is not None else default_weights_path(cfg)
@@ -130,13 +136,14 @@ class GraspNet:
                 f"`h2r train-ggcnn --out {cfg['model']['weights']}` or pass weights=/--weights")
         net, meta = load_network(path)
         inf = cfg["inference"]
+        views = check_views(inf.get("views"), inf.child_location("views") if hasattr(inf, "child_location") else None)
         size = network_size(int(cfg["model"]["input_size"]), int(meta.get("downsample", 1)))
         threads = int(inf["threads"])
         names = tuple(inf["auto_order"]) + ("torch",) if backend == "auto" else (backend,)
         if backend != "auto" and backend not in BACKENDS:
             raise ValueError(f"unknown backend '{backend}' (known: auto, {', '.join(BACKENDS)})")
-        reference = make_backend("torch", net, threads, size)
-        probe = normalise(np.random.default_rng(0).uniform(0.3, 0.5, (1, 1, size, size)).astype(np.float32))
+        reference = make_backend("torch", net, threads, size, batch=len(views))
+        probe = normalise(np.random.default_rng(0).uniform(0.3, 0.5, (len(views), 1, size, size)).astype(np.float32))
         ref_out = reference(probe)
         chosen = None
         for name in names:
@@ -145,7 +152,7 @@ class GraspNet:
                 break
             try:
                 b = make_backend(name, net, threads, size, int(inf["onnx_opset"]),
-                                 allow_spinning=bool(inf.get("onnx_allow_spinning", False)))
+                                 allow_spinning=bool(inf.get("onnx_allow_spinning", False)), batch=len(views))
             except Exception:  # noqa: BLE001 - an unavailable exporter/runtime falls through
                 if backend != "auto":
                     raise
@@ -156,20 +163,26 @@ class GraspNet:
                 break
             if backend != "auto":
                 raise ValueError(f"backend {name} differs from torch by {diff:.2e} > tolerance")
-        return cls(net, chosen, cfg, meta, path)
+        return cls(net, chosen, cfg, meta, path, views)
 
     @property
     def backend_name(self) -> str:
         return self.backend.name
 
-    def raw(self, depth_300: np.ndarray):
-        """The four raw head outputs (quality, cos 2θ, sin 2θ, width/150) for one depth image."""
+    def network_input(self, depth_300: np.ndarray) -> np.ndarray:
+        """The backend's input for one depth image: its views, [V, 1, N, N] float32."""
         d = np.asarray(depth_300, np.float32)
         if d.shape != (self.size, self.size):
             raise ValueError(f"GG-CNN input must be {self.size}x{self.size}, got {d.shape}")
         d = fill_holes(d, int(self.cfg["preprocess"]["inpaint_radius"]))
         x = to_network(d, self.downsample, self.input_scale, float(self.cfg["preprocess"]["clip"]))
-        return from_network(self.backend(x[None, None]), self.size, self.downsample)
+        return stack_views(x, self.views)
+
+    def raw(self, depth_300: np.ndarray):
+        """The four raw head outputs (quality, cos 2θ, sin 2θ, width/150) for one depth image,
+        averaged over the views."""
+        x = self.network_input(depth_300)
+        return from_network(merge_views(self.backend(x), self.views), self.size, self.downsample)
 
     def predict(self, depth_300: np.ndarray) -> GraspMaps:
         """Post-processed :class:`GraspMaps` for a 300x300 float32 depth image in metres."""

@@ -43,4 +43,4 @@ def test_onnxruntime_threads_do_not_spin_by_default():
     assert opts.intra_op_num_threads == 2
     assert opts.get_session_config_entry("session.intra_op.allow_spinning") == "0"
     out = b(np.zeros((1, 1, 48, 48), np.float32))
-    assert [o.shape for o in out] == [(48, 48)] * 4
+    assert [o.shape for o in out] == [(1, 48, 48)] * 4

@@ -81,3 +81,40 @@ def rollout(kin: Kinematics, state, targets: list, servo: ServoParams,
         else:
             return Reach(False, q, err, ang, steps)
     return Reach(True, q, err, ang, steps)
+
+
+def retreat_pose(T_now: np.ndarray, distance: float, roll: float = 0.0) -> np.ndarray:
+    """The TCP pose ``distance`` m back along the hand's approach axis (its z), the hand turned
+    by ``roll`` rad about that axis (positive: the way the last joint turns when it increases)."""
+    c, s = np.cos(roll), np.sin(roll)
+    T = np.array(T_now, dtype=float)
+    T[:3, 3] -= distance * T[:3, 2]
+    T[:3, :3] = T[:3, :3] @ np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    return T
+
+
+def plan_retreat(kin: Kinematics, state, distance: float, servo: ServoParams, p: ReachParams,
+                 rolls: tuple = ()) -> tuple[np.ndarray, float]:
+    """(retreat pose, roll) for backing the hand out of the grasp by ``distance`` m.
+
+    The straight pull keeps the hand's orientation; with the wrist turned far to reach the grasp
+    the servo can need the last joint past its limit on the way back, and stalls short (the
+    person still holding the object). The pull is rolled out on the model first; when it does
+    not arrive, the hand may also turn about its approach axis by each of ``rolls`` (rad, in
+    order), toward the middle of the last joint's range first, and the first that arrives is
+    taken. The object turns with the hand, which holds it either way. No roll arrives: the
+    straight pull (the behaviour's timeout then ends it)."""
+    T_now = kin.fk(np.asarray(state.q, dtype=float))
+    straight = retreat_pose(T_now, distance)
+    if rollout(kin, state, [straight], servo, p).reached:
+        return straight, 0.0
+    q_last = float(np.asarray(state.q)[-1])
+    lo, hi = float(kin.limits.lower[-1]), float(kin.limits.upper[-1])
+    toward_middle = 1.0 if q_last < 0.5 * (lo + hi) else -1.0
+    for magnitude in rolls:
+        for sign in (toward_middle, -toward_middle):
+            roll = sign * float(magnitude)
+            T = retreat_pose(T_now, distance, roll)
+            if rollout(kin, state, [T], servo, p).reached:
+                return T, roll
+    return straight, 0.0

@@ -54,6 +54,11 @@ class Motion(Protocol):
         """One PBVS step: joint velocities and info (``distance`` m, ``angle`` rad)."""
         ...
 
+    def retreat_target(self, state: RobotState, distance: float) -> tuple[np.ndarray, float]:
+        """TCP pose ``distance`` m back along the hand's approach axis (its z), and the roll
+        (rad) about that axis the motion added so that the pull can get there (0: straight)."""
+        ...
+
     def reset_servo(self) -> None:
         """Forget the servo's rate-limiter memory (a new approach starts from rest)."""
         ...

@@ -161,6 +161,9 @@ class ServoToGrasp(_Commanding):
 class RetreatFromGrasp(_Commanding):
     """Back the TCP out along its approach axis by ``distance`` m (pulls the object free).
 
+    The pull is planned by the motion (``Motion.retreat_target``): when the straight pull would
+    stall at a joint limit the hand also turns about its approach axis (event ``retreat_rolled``).
+
     The cooperative person lets go once the gripper holds the object and pulls. Succeeds
     within ``tolerance`` m of the retreat pose; fails after ``timeout_s``. With ``when_within``
     > 0 it only backs out when the TCP is within that distance of the current grasp target (after
@@ -189,9 +192,12 @@ class RetreatFromGrasp(_Commanding):
             far = T_target is None or float(
                 np.linalg.norm(np.asarray(T_target)[:3, 3] - tcp)) > self.params["when_within"]
             self.skip = far
-        T = np.array(self.robot.state().T_base_ee, dtype=float)
-        T[:3, 3] -= self.params["distance"] * T[:3, 2]  # hand z is the approach axis
-        self.T_goal = T
+        self.T_goal = None
+        if not self.skip:  # hand z is the approach axis; the motion may add a roll about it
+            self.T_goal, roll = self.motion.retreat_target(self.robot.state(), self.params["distance"])
+            if roll:
+                self.timeline.add(self.now(), "retreat_rolled", roll_deg=round(float(np.degrees(roll)), 1),
+                                  by=self.name)
 
     def update(self) -> Status:
         if self.skip:

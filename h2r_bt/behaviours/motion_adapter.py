@@ -19,7 +19,7 @@ from control.joint_move import JointMoveParams, joint_move_step
 from control.joint_move import plan_joint_move as _plan
 from control.kinematics import Kinematics
 from control.pbvs import ServoCommand, ServoParams, servo_step
-from control.reach import ReachParams, rollout
+from control.reach import ReachParams, plan_retreat, retreat_pose, rollout
 from control.poses import named_pose
 from h2r_bt.ports import RobotState
 
@@ -68,6 +68,7 @@ class ControlMotion:
         self._tcp_cache: tuple = (None, None)
         check = (robot_cfg.get("grasp") or {}).get("reach_check") or {}
         self.reach_params = ReachParams.from_config(robot_cfg) if check.get("enabled") else None
+        self.retreat_rolls = tuple(float(r) for r in check.get("retreat_rolls") or ())
         # (the newest grasp orientation as R bytes, the hand's closing axis chosen for it): a
         # grasp that keeps its orientation (the closed-loop tracker moves only its position)
         # keeps its hand orientation, however the hand has turned since
@@ -115,6 +116,15 @@ class ControlMotion:
         """Whether the servo, rolled out on the model, arrives at the pre-grasp and the grasp."""
         return rollout(self.kin, state, [tgt.T_pregrasp, tgt.T_grasp], self.servo_params,
                        self.reach_params).reached
+
+    def retreat_target(self, state: RobotState, distance: float) -> tuple[np.ndarray, float]:
+        """(TCP pose, roll): ``distance`` m back along the hand's approach axis; with the reach
+        check on, a pull that would stall at a joint limit may turn the hand about that axis
+        (robot.yaml ``grasp.reach_check.retreat_rolls``; :func:`control.reach.plan_retreat`)."""
+        if self.reach_params is None:
+            return retreat_pose(self.kin.fk(np.asarray(state.q, dtype=float)), distance), 0.0
+        return plan_retreat(self.kin, state, distance, self.servo_params, self.reach_params,
+                            self.retreat_rolls)
 
     def servo(self, state: RobotState, T_target: np.ndarray, dt: float,
               params: dict) -> tuple[np.ndarray, dict]:

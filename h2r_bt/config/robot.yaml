@@ -123,6 +123,12 @@ grasp:
     stall_steps: 50               # stalled: in 1 s the distance fell less than stall_m ...
     stall_m: 0.002
     stall_rad: 0.01               # ... and the angle less than this
+    # The pull out of the person's hand (RetreatFromGrasp) is rolled out the same way first. With
+    # the wrist turned far to reach the grasp the straight pull can need the last joint past its
+    # limit (camera-dropout, open loop: stalled 16 mm short at 2.85 of 2.90 rad); then the hand may
+    # turn about its approach axis by one of these (rad, smallest first, toward the middle of the
+    # wrist's range first) while it pulls, the object turning with it. []: always straight.
+    retreat_rolls: [0.2, 0.4, 0.6]
 
 named_poses:
   # Joint positions (rad); FK in control/README.md (tests/control/test_poses.py checks them).

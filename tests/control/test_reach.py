@@ -6,7 +6,7 @@ import pytest
 
 from control.kinematics import Kinematics
 from control.pbvs import ServoParams
-from control.reach import ReachParams, rollout
+from control.reach import ReachParams, plan_retreat, retreat_pose, rollout
 from h2r_bt.behaviours.grasp_window import Grasp
 from h2r_bt.behaviours.motion_adapter import ControlMotion
 from h2r_bt.config import load_config
@@ -20,6 +20,12 @@ SIDE_RIGHT_GRASP = Grasp(position=np.array([0.499491, -0.10041, 0.270416]),
                                      [-0.818095, 0.575084, 0.000096],
                                      [-0.242883, -0.345366, -0.906493]]),
                          width=0.062211)
+
+
+# camera-dropout, open loop, seed 0: the arm at the banana's grasp, holding it, the wrist turned
+# far (joint 7 at 2.67 of its 2.90 rad limit) to reach it. Pulling straight back 12 cm needs joint 7
+# past its limit: the servo stalled 16 mm short there (the person still holding the banana).
+GRASPED_Q = np.array([-1.4048, -0.9728, 1.535, -2.4796, 2.2385, 2.6501, 2.6655])
 
 
 @pytest.fixture(scope="module")
@@ -89,3 +95,41 @@ def test_a_reachable_grasp_keeps_the_orientation_grasp_target_picks(cfg):
     T, _ = motion.grasp_to_tcp(STATIC_PINCH_GRASP, state)
     T0, _ = unchecked.grasp_to_tcp(STATIC_PINCH_GRASP, state)
     assert np.allclose(T, T0)
+
+
+def _at(kin, q):
+    return RobotState(stamp=0.0, q=q, dq=np.zeros(7), T_base_ee=kin.fk(q), gripper_width=0.02,
+                      gripper_force=40.0, error=None)
+
+
+def test_a_pull_that_stalls_at_the_wrist_limit_turns_the_hand_toward_the_middle(cfg):
+    kin = Kinematics.from_config(cfg)
+    servo, p = ServoParams.from_config(cfg), ReachParams.from_config(cfg)
+    state = _at(kin, GRASPED_Q)
+    T_now = kin.fk(GRASPED_Q)
+    straight = retreat_pose(T_now, 0.12)
+    stalled = rollout(kin, state, [straight], servo, p)
+    assert not stalled.reached
+    assert stalled.q[-1] > kin.limits.upper[-1] - kin.limits.margin - 0.01  # at the wrist's stop
+    T, roll = plan_retreat(kin, state, 0.12, servo, p, (0.2, 0.4, 0.6))
+    assert roll == pytest.approx(-0.2)  # the smallest roll, away from the upper limit
+    assert np.allclose(T[:3, 3], T_now[:3, 3] - 0.12 * T_now[:3, 2])  # straight back along z
+    assert np.allclose(T[:3, 2], T_now[:3, 2])  # the approach axis is kept ...
+    assert float(np.dot(T[:3, 1], T_now[:3, 1])) == pytest.approx(np.cos(0.2))  # ... turned about it
+    assert rollout(kin, state, [T], servo, p).reached
+    # Without rolls the pull stays straight, and a free wrist needs none.
+    assert plan_retreat(kin, state, 0.12, servo, p, ())[1] == 0.0
+    home = home_state(kin, cfg)
+    T_home, roll_home = plan_retreat(kin, home, 0.12, servo, p, (0.2, 0.4, 0.6))
+    assert roll_home == 0.0 and np.allclose(T_home, retreat_pose(home.T_base_ee, 0.12))
+
+
+def test_the_motion_adapter_plans_the_retreat_only_with_the_reach_check(cfg):
+    kin = Kinematics.from_config(cfg)
+    state = _at(kin, GRASPED_Q)
+    assert ControlMotion(cfg, 0.01).retreat_target(state, 0.12)[1] == pytest.approx(-0.2)
+    off = ControlMotion(load_config("robot", ["grasp.reach_check.enabled=false"]), 0.01)
+    T, roll = off.retreat_target(state, 0.12)
+    assert roll == 0.0 and np.allclose(T, retreat_pose(kin.fk(GRASPED_Q), 0.12))
+    straight = ControlMotion(load_config("robot", ["grasp.reach_check.retreat_rolls=[]"]), 0.01)
+    assert straight.retreat_target(state, 0.12)[1] == 0.0

@@ -115,6 +115,11 @@ class FakeMotion:
         dq[:3] = v
         return dq, {"distance": d, "angle": 0.0}
 
+    def retreat_target(self, state, distance):
+        T = np.array(state.T_base_ee, dtype=float)
+        T[:3, 3] -= distance * T[:3, 2]
+        return T, 0.0
+
     def reset_servo(self):
         pass
 

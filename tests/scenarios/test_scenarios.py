@@ -192,7 +192,9 @@ def test_camera_dropout_stops_the_arm_within_100_ms(tree):
     assert speed[t <= 1.9].max() > 0.05, "the arm was not moving before the dropout"
     after = (t >= t_stale + 0.1) & (t <= 3.5)
     assert speed[after].max() < 0.01, f"still moving {speed[after].max():.3f} rad/s"
-    assert result["outcome"] in ("success", "grasp_fail")
+    # ... and once the frames are back the handover completes (the open loop after an abort and a
+    # restart; its pull needs the hand turned about the approach, robot.yaml retreat_rolls)
+    assert result["outcome"] == "success", result["reasons"]
 
 
 @pytest.mark.slow

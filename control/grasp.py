@@ -133,22 +133,33 @@ def pitch_approach(approach: np.ndarray, closing: np.ndarray, max_down: float) -
     the grasp stays the grasp; only the hand comes in flatter, under a hand that holds the object
     from above instead of through it. The tree's motion (``h2r_bt.behaviours.motion_adapter``,
     executive.yaml ``grasp.max_approach_down_deg``) and perception's gripper clearance check
-    (``perception.grasp``) both use this one function, so the check sees the approach the arm takes.
+    (``perception.grasp``) both use this one function (:func:`pitch_approaches` for many closing
+    axes at once), so the check sees the approach the arm takes.
     """
+    return pitch_approaches(approach, np.asarray(closing, dtype=float)[None, :], max_down)[0]
+
+
+def pitch_approaches(approach: np.ndarray, closings: np.ndarray, max_down: float) -> np.ndarray:
+    """:func:`pitch_approach` of one approach axis for each of ``closings`` (n, 3): (n, 3)."""
     a = np.asarray(approach, dtype=float)
-    c = np.asarray(closing, dtype=float)
-    c = c - np.dot(c, a) * a
-    c /= np.linalg.norm(c)
+    c = np.asarray(closings, dtype=float)
+    c = c - (c @ a)[:, None] * a
+    c /= np.linalg.norm(c, axis=1, keepdims=True)
+    out = np.broadcast_to(a, c.shape).copy()
     if -a[2] <= np.sin(max_down):
-        return a
+        return out
     p = np.cross(c, a)  # a turned by +90 deg about c
     # a(theta) = a cos(theta) + p sin(theta); want a_z(theta) = -sin(max_down): R cos(theta - phi)
-    A, B, t = float(a[2]), float(p[2]), -float(np.sin(max_down))
-    R = float(np.hypot(A, B))
-    if R < 1e-9 or abs(t) > R:  # the closing axis is (nearly) vertical: pitching cannot help
-        return a
-    phi = float(np.arctan2(B, A))
-    thetas = [phi + np.arccos(t / R), phi - np.arccos(t / R)]
-    theta = min(((th + np.pi) % (2 * np.pi) - np.pi for th in thetas), key=abs)
-    out = a * np.cos(theta) + p * np.sin(theta)
-    return out / np.linalg.norm(out)
+    A, B, t = float(a[2]), p[:, 2], -float(np.sin(max_down))
+    R = np.hypot(A, B)
+    ok = (R >= 1e-9) & (np.abs(t) <= R)  # else the closing axis is (nearly) vertical: no help
+    if not ok.any():
+        return out
+    phi = np.arctan2(B[ok], A)
+    turn = np.arccos(t / R[ok])
+    thetas = np.stack([phi + turn, phi - turn])
+    thetas = (thetas + np.pi) % (2 * np.pi) - np.pi
+    theta = np.where(np.abs(thetas[0]) <= np.abs(thetas[1]), thetas[0], thetas[1])
+    pitched = a * np.cos(theta)[:, None] + p[ok] * np.sin(theta)[:, None]
+    out[ok] = pitched / np.linalg.norm(pitched, axis=1, keepdims=True)
+    return out

@@ -37,7 +37,7 @@ import numpy as np
 
 from perception.ggcnn import GraspMaps
 from perception.human_memory import HumanMemory
-from control.grasp import pitch_approach
+from control.grasp import pitch_approaches
 from perception.imaging import deproject, dilate, to_base
 from perception.target import TargetSelector
 from perception.types import Grasp, GraspResult, frozen
@@ -106,6 +106,7 @@ class GraspSelector:
         self.max_down = None if down is None else float(np.radians(float(down)))
         self.sweep = None if v["sweep_m"] is None else float(v["sweep_m"])
         self.volume_stride = int(v["stride_px"])
+        self.volume_spacing = float(v.get("spacing_m") or 0.0)
         self.fit_chord = bool(v["fit_chord"])
         self.grown_m = float(grown_m)
         self.ungrow_extra = int(v["ungrow_extra_px"])
@@ -424,7 +425,7 @@ class Clearance:
       human pixel there not more than ``depth_tolerance_m`` behind the grasp, or without a
       reading, blocks (the fingers sweep everything in front of the grasp).
     - **the whole gripper, in 3-D** (``volume``): the human pixels with depth (every
-      ``stride_px``-th), lifted to the base frame, must stay ``min_clearance_m`` from the
+      ``stride_px``-th, or sparser: about ``spacing_m`` apart at the object), lifted to the base frame, must stay ``min_clearance_m`` from the
       fingers with the gap between them and the hand body behind them (robot.yaml
       ``gripper.geometry``), at the TCP (the grasp point plus ``depth_offset`` along the approach)
       and swept back along the approach (``sweep_m``, or to the camera). The approach is the
@@ -448,7 +449,12 @@ class Clearance:
     def seen_points(self) -> np.ndarray:
         """This frame's human pixels with depth as (N, 3) base-frame points (computed once)."""
         if self._points is None:
-            k = self.sel.volume_stride
+            # Every k-th pixel: about spacing_m apart at the object's depth (a camera that has
+            # come close sees the person in many more pixels than the check needs), at least
+            # stride_px.
+            fx = float(self.frame.K[0, 0])
+            k = max(self.sel.volume_stride,
+                    int(self.sel.volume_spacing * fx / max(float(self.target.mean_depth), 1e-3)))
             human = self.human
             radius = self.sel.ungrow_radius(self.frame, self.target.mean_depth)
             if radius > 0 and human.any():
@@ -524,27 +530,27 @@ class Clearance:
         on = self.target.mask[row, col] & (d > 0)
         z = np.where(on, d, float(self.target.mean_depth))
         p = to_base(deproject(row, col, z, frame.K), T)
-        out = np.empty(rows.shape)
         fw, ft, fl = g["finger_width"] / 2, g["finger_thickness"], g["finger_length"]
         hd, hw, hl = g["hand_depth"] / 2, g["hand_width"] / 2, g["hand_length"]
-        for n in range(rows.size):
-            closing = T[:3, :3] @ np.array([np.cos(theta[n]), -np.sin(theta[n]), 0.0])
-            approach = T[:3, 2]
-            if sel.max_down is not None:
-                approach = pitch_approach(approach, closing, sel.max_down)
-            closing = closing - np.dot(closing, approach) * approach
-            closing /= np.linalg.norm(closing)
-            x = np.cross(closing, approach)
-            tcp = p[n] + sel.depth_offset * approach
-            travel = sel.sweep if sel.sweep is not None else float(np.linalg.norm(T[:3, 3] - tcp))
-            # TCP-frame coordinates (x across the closing axis, y along it, z the approach);
-            # both boxes are symmetric in x and y: distance = norm of the per-axis gaps.
-            lx, ly, lz = np.abs(pts @ x - x @ tcp), np.abs(pts @ closing - closing @ tcp), \
-                pts @ approach - approach @ tcp
-            fy = open_w[n] / 2 + ft
-            gz_f = np.maximum(np.maximum(-fl - travel - lz, lz), 0.0)
-            d_f = np.maximum(lx - fw, 0.0) ** 2 + np.maximum(ly - fy, 0.0) ** 2 + gz_f ** 2
-            gz_h = np.maximum(np.maximum(-fl - hl - travel - lz, lz + fl), 0.0)
-            d_h = np.maximum(lx - hd, 0.0) ** 2 + np.maximum(ly - hw, 0.0) ** 2 + gz_h ** 2
-            out[n] = float(np.sqrt(min(d_f.min(), d_h.min())))
-        return out
+        # Every candidate at once: (n, 3) axes, (N, n) per-point coordinates in each TCP frame.
+        closing = np.column_stack([np.cos(theta), -np.sin(theta), np.zeros(rows.size)]) @ T[:3, :3].T
+        approach = np.broadcast_to(T[:3, 2], closing.shape)
+        if sel.max_down is not None:
+            approach = pitch_approaches(T[:3, 2], closing, sel.max_down)
+        closing = closing - np.sum(closing * approach, axis=1, keepdims=True) * approach
+        closing /= np.linalg.norm(closing, axis=1, keepdims=True)
+        x = np.cross(closing, approach)
+        tcp = p + sel.depth_offset * approach
+        travel = (np.full(rows.size, float(sel.sweep)) if sel.sweep is not None
+                  else np.linalg.norm(T[:3, 3] - tcp, axis=1))
+        # TCP-frame coordinates (x across the closing axis, y along it, z the approach); both
+        # boxes are symmetric in x and y: distance = norm of the per-axis gaps.
+        lx = np.abs(pts @ x.T - np.sum(x * tcp, axis=1))
+        ly = np.abs(pts @ closing.T - np.sum(closing * tcp, axis=1))
+        lz = pts @ approach.T - np.sum(approach * tcp, axis=1)
+        fy = open_w / 2 + ft
+        gz_f = np.maximum(np.maximum(-fl - travel - lz, lz), 0.0)
+        d_f = np.maximum(lx - fw, 0.0) ** 2 + np.maximum(ly - fy, 0.0) ** 2 + gz_f ** 2
+        gz_h = np.maximum(np.maximum(-fl - hl - travel - lz, lz + fl), 0.0)
+        d_h = np.maximum(lx - hd, 0.0) ** 2 + np.maximum(ly - hw, 0.0) ** 2 + gz_h ** 2
+        return np.sqrt(np.minimum(d_f.min(axis=0), d_h.min(axis=0)))

@@ -125,7 +125,12 @@ grasp:
       approach_down_deg: null  # pitch the approach to at most this far below the horizontal;
                                # null: executive.yaml grasp.max_approach_down_deg (the tree's)
       sweep_m: null          # swept back this far along the approach; null: to the camera
-      stride_px: 2           # every n-th human pixel in each direction (the trees': 2)
+      stride_px: 2           # every n-th human pixel in each direction (the trees': 2) ...
+      spacing_m: 0.003       # ... or sparser, about this far apart at the object's depth: the
+                             # nearest sampled point is then at most 2.1 mm farther than the
+                             # nearest human pixel, inside min_clearance_m's 5 mm to spare (at
+                             # 0.45 m every 4th pixel, at 0.25 m every 7th: the check's cost no
+                             # longer grows as the camera comes close)
       ungrow_extra_px: 2     # the masks' growth (segmentation margin_m) is taken back first, plus
                              # this (edge bleed onto the object), as the trees do; the finger
                              # pads' image check above keeps the grown masks

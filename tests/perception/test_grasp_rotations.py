@@ -18,7 +18,8 @@ from h2r_bt.config import load_config
 from h2r_bt.ports import Frame, TruthLabel
 from perception.build import build_pipeline, load_perception_config
 from perception.ggcnn import GraspMaps
-from perception.grasp import pitch_approach, wrap_angle
+from control.grasp import pitch_approach
+from perception.grasp import Clearance, wrap_angle
 
 import sim_frames
 from painted import SKIN, scene
@@ -183,8 +184,11 @@ def test_approach_pitch_is_the_trees():
     implementation, control.grasp) and the tree's limit; the pitched axis points at most that far
     below the horizontal, stays a unit vector and keeps the closing axis perpendicular."""
     from h2r_bt.behaviours import motion_adapter
+    from perception import grasp as perception_grasp
+    from control import grasp as control_grasp
 
     assert pitch_approach is motion_adapter.pitch_approach
+    assert perception_grasp.pitch_approaches is control_grasp.pitch_approaches  # pitch_approach's body
     max_down = np.radians(35)
     rng = np.random.default_rng(1)
     for _ in range(20):
@@ -239,3 +243,62 @@ def test_side_grasps_pass_the_trees_own_check(name, tree_check):
     assert check(frame, g, truth, 0.0) >= 0.015
     assert check(frame, g, snap.human_mask, volume["grown_m"]) >= 0.015
     assert not truth[g.pixel]
+
+
+def _volume_clearance_one_by_one(check, rows, cols, theta, open_w):
+    """The 3-D check written candidate by candidate, with the tree's pitch_approach (the
+    definition the batched :meth:`Clearance.volume_clearance` must equal)."""
+    sel, frame, g = check.sel, check.frame, check.sel.geometry
+    pts, T = check.points(), np.asarray(frame.T_base_camera, np.float64)
+    from perception.imaging import deproject, to_base
+    out = []
+    for r, c, th, w in zip(rows, cols, theta, open_w):
+        d = float(frame.depth[r, c])
+        z = d if check.target.mask[r, c] and d > 0 else float(check.target.mean_depth)
+        p = to_base(deproject(np.array([r]), np.array([c]), np.array([z]), frame.K), T)[0]
+        closing = T[:3, :3] @ np.array([np.cos(th), -np.sin(th), 0.0])
+        approach = pitch_approach(T[:3, 2], closing, sel.max_down)
+        closing = closing - np.dot(closing, approach) * approach
+        closing /= np.linalg.norm(closing)
+        x = np.cross(closing, approach)
+        tcp = p + sel.depth_offset * approach
+        travel = sel.sweep if sel.sweep is not None else float(np.linalg.norm(T[:3, 3] - tcp))
+        lx, ly = np.abs((pts - tcp) @ x), np.abs((pts - tcp) @ closing)
+        lz = (pts - tcp) @ approach
+        fl = g["finger_length"]
+        gz_f = np.maximum(np.maximum(-fl - travel - lz, lz), 0.0)
+        gz_h = np.maximum(np.maximum(-fl - g["hand_length"] - travel - lz, lz + fl), 0.0)
+        d_f = np.maximum(lx - g["finger_width"] / 2, 0) ** 2 + \
+            np.maximum(ly - (w / 2 + g["finger_thickness"]), 0) ** 2 + gz_f ** 2
+        d_h = np.maximum(lx - g["hand_depth"] / 2, 0) ** 2 + np.maximum(ly - g["hand_width"] / 2, 0) ** 2 + gz_h ** 2
+        out.append(np.sqrt(min(d_f.min(), d_h.min())))
+    return np.array(out)
+
+
+def test_the_batched_volume_check_equals_the_candidate_by_candidate_geometry(monkeypatch):
+    seen = []
+    original = Clearance.volume_clearance
+
+    def spy(self, *args):
+        seen.append(self)
+        return original(self, *args)
+
+    monkeypatch.setattr(Clearance, "volume_clearance", spy)
+    frame = sim_frames.one("side-right")
+    build_pipeline(load_perception_config(), clock=ManualClock(), mode="lockstep").process(frame)
+    check = seen[0]
+    assert check.points().shape[0] > 100  # the person is in view
+    rng = np.random.default_rng(0)
+    rows, cols = np.nonzero(check.target.mask)
+    pick = rng.choice(rows.size, 40, replace=False)
+    r, c = rows[pick], cols[pick]
+    # openings up to 0.3 m: for some the fingers, not the hand body, are nearest the person
+    theta, open_w = rng.uniform(-np.pi / 2, np.pi / 2, 40), rng.uniform(0.04, 0.3, 40)
+    batched = original(check, r, c, theta, open_w)
+    assert batched.shape == (40,) and np.ptp(batched) > 0.005  # candidates near and far from the hand
+    np.testing.assert_allclose(batched, _volume_clearance_one_by_one(check, r, c, theta, open_w), atol=1e-9)
+    for key in ("hand_width", "hand_depth", "hand_length"):  # the fingers alone (a tiny hand body)
+        monkeypatch.setitem(check.sel.geometry, key, 1e-3)
+    fingers = original(check, r, c, theta, open_w)
+    assert np.any(np.abs(fingers - batched) > 1e-3)
+    np.testing.assert_allclose(fingers, _volume_clearance_one_by_one(check, r, c, theta, open_w), atol=1e-9)

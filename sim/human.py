@@ -132,7 +132,12 @@ POSTURES = {
     "side": ((0.6, 0.6), (0.5, 0.3)),
     "palm": ((0.15, 0.1), (0.15, 0.1)),
     "two-hands": ((0.45, 0.35), (0.4, 0.3)),
+    # fingertip pinch of a small round object from above: the index and the thumb reach down to
+    # it, the other three fingers curled into the palm (FINGER_POSTURES)
+    "fingertips": ((1.75, 1.7), (0.9, 0.6)),
 }
+# Fingers that leave a posture's common flexion: (MCP, PIP) rad.
+FINGER_POSTURES = {"fingertips": {"index": (0.75, 0.55)}}
 
 
 @dataclass
@@ -165,6 +170,8 @@ def presentation_layout(h: dict, mode: str, obj: ObjectSpec | None, P: np.ndarra
         return Layout([HandPose(hand, P.copy(), R, "open")], None, None)
     ext = lambda u: obj.half_extent_along(u, object_R)  # noqa: E731
     hx, hy, hz = ext(xH), ext(yH), ext(Z)
+    if mode == "pinch" and obj.shape in ROUND_SHAPES:
+        return Layout([fingertip_pinch(h, P, xH, hx, hz, hand)], P.copy(), object_R)
     if mode == "pinch":
         # Palm down over the object's back edge, fingers hanging down its back face, the
         # thumb on its side: the front and most of the top stay visible to the robot.
@@ -188,6 +195,38 @@ def presentation_layout(h: dict, mode: str, obj: ObjectSpec | None, P: np.ndarra
             hands.append(HandPose(side, pos, R, "two-hands"))
         return Layout(hands, P.copy(), object_R)
     raise ValueError(f"unknown presentation mode {mode}")
+
+
+ROUND_SHAPES = ("sphere", "ellipsoid")  # no back face for the fingers to hang down: fingertips
+
+
+def fingertip_pinch(h: dict, P: np.ndarray, xH: np.ndarray, hx: float, hz: float,
+                    hand: str) -> HandPose:
+    """A small round object (a lemon, a plum) pinched from above at the fingertips: the palm down
+    behind and above it, the index pad on the top's back half, the thumb beside it, the other
+    fingers curled into the palm. The front and both sides stay free for the gripper (the
+    palm-over-the-edge pinch of boxes put four fingers beside such an object, where the
+    gripper's fingers close)."""
+    pl, pb = float(h["palm_length"]), float(h["hand_breadth"])
+    length, radius, across = (float(v) for v in h["fingers"]["index"])
+    mcp, pip = FINGER_POSTURES["fingertips"]["index"]
+    l1, l2 = 0.55 * length, 0.45 * length
+    # The index tip relative to its base (along the fingers, and down out of the palm) in this posture.
+    ahead = l1 * math.cos(mcp) + l2 * math.cos(mcp + pip)
+    below = l1 * math.sin(mcp) + l2 * math.sin(mcp + pip)
+    # The index pad on the top's back half, 50 degrees back from the top (the front and the
+    # middle, where the gripper's fingers reach, stay free).
+    back = math.radians(50.0)
+    normal = np.array([math.sin(back) / max(hx, 1e-6), math.cos(back) / max(hz, 1e-6)])
+    normal /= np.linalg.norm(normal)
+    tip = P + xH * (math.sin(back) * hx + radius * normal[0]) + Z * (math.cos(back) * hz + radius * normal[1])
+    R = frame_from_axes(-xH, -Z)  # fingers toward the robot, palm down
+    thumb_side = -1.0 if hand == "r" else 1.0
+    base = tip + xH * ahead + Z * below  # the index's base on the palm's front edge
+    # Palm centre: half a palm behind the finger bases, shifted across so the index is over
+    # the object's middle.
+    pos = base + xH * (pl / 2) - R[:, 1] * (thumb_side * pb / 2 * across)
+    return HandPose(hand, pos, R, "fingertips")
 
 
 def two_link_elbow(S: np.ndarray, W: np.ndarray, L1: float, L2: float, hint: np.ndarray) -> np.ndarray:
@@ -355,9 +394,10 @@ class HumanScript:
             self._set(side, "forearm", E, z_to(wrist - E))
             self._set(side, "palm", pos, quat_from_mat(R))
             fingers, thumb = POSTURES[posture]
+            own = FINGER_POSTURES.get(posture, {})
             ctrl = []
             for name in FINGERS:
-                ctrl.extend(thumb if name == "thumb" else fingers)
+                ctrl.extend(own.get(name, thumb if name == "thumb" else fingers))
             self.d.ctrl[self.finger_act[side]] = ctrl
 
     def _set(self, side, part, pos, quat) -> None:

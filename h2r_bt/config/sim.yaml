@@ -8,6 +8,10 @@ physics:
   integrator: implicitfast        # handles the stiff velocity servos implicitly
   solver_iterations: 50
   gravity: [0.0, 0.0, -9.81]
+  # Frictional / normal constraint impedance (elliptic cones; MuJoCo's advice for grasping: ~10).
+  # At 1 a round fruit squeezed between the finger pads crept out of them under the small push
+  # of the fingers' second contact (plum: 11 mm in 0.5 s, "closed on nothing").
+  impratio: 10.0
 
 robot:
   # Start configuration: initial_q (7 joint angles, rad) or, when null, robot.yaml

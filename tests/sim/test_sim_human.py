@@ -116,3 +116,39 @@ def test_scripted_handover_of_static_pinch_ends_in_the_bin():
     assert m["object_state"] == "in_bin"
     assert m["contact_count"] == 0 and m["min_distance"] > 0.01
     assert m["object_presentable_at"] < m["arm_moved_at"] < m["gripper_closed_at"] < m["released_at"]
+
+
+@pytest.mark.parametrize("obj", ["lemon", "strawberry", "plum", "pear"])
+def test_a_round_fruit_is_pinched_at_the_fingertips_leaving_its_front_and_sides_free(make_world, obj):
+    """The palm-over-the-back-edge pinch of boxes put four fingers beside a small fruit, where
+    the gripper closes; round objects are held at the fingertips on the top's back half."""
+    import mujoco
+
+    w = make_world("static-pinch", overrides=[f"object={obj}"])
+    w.advance(1.2)
+    m, d = w.model, w.data
+    assert [hp.posture for hp in w.info.layout.hands] == ["fingertips"]
+    centre = w.object_pose()[:3, 3]
+    toward_person = np.array([1.0, 0.0, 0.0])  # static-pinch: the person stands in front, at +x
+    body = m.body("object").id
+    obj_geoms = [g for g in range(m.ngeom) if m.geom_bodyid[g] == body]
+    fromto = np.zeros(6)
+    touches = []
+    for g in range(m.ngeom):
+        name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or ""
+        if not name.startswith("human_"):
+            continue
+        for og in obj_geoms:
+            if mujoco.mj_geomDistance(m, d, g, og, 0.05, fromto) < 0.015:
+                touches.append((name, fromto[3:].copy()))  # the object's point nearest that part
+    names = {n for n, _ in touches}
+    assert any("index" in n for n in names), names  # the index fingertip holds it ...
+    assert not any(k in n for n in names for k in ("middle", "ring", "little", "palm")), names
+    for name, p in touches:  # ... on the back half of its top: front and sides stay free
+        assert float(np.dot(p - centre, toward_person)) > 0.0, (name, p - centre)
+        assert p[2] > centre[2], (name, p - centre)
+
+
+def test_a_box_keeps_the_pinch_over_its_back_edge(make_world):
+    w = make_world("static-pinch")  # spam
+    assert [hp.posture for hp in w.info.layout.hands] == ["pinch"]

@@ -33,10 +33,15 @@ def cfg():
     return load_config("robot")
 
 
+def state_at(kin, q, gripper_width=0.07, gripper_force=0.0):
+    """The arm at rest at ``q``."""
+    q = np.asarray(q, float)
+    return RobotState(stamp=0.0, q=q, dq=np.zeros(7), T_base_ee=kin.fk(q), gripper_width=gripper_width,
+                      gripper_force=gripper_force, error=None)
+
+
 def home_state(kin, cfg):
-    q = np.array(cfg["named_poses"]["home"], float)
-    return RobotState(stamp=0.0, q=q, dq=np.zeros(7), T_base_ee=kin.fk(q), gripper_width=0.07,
-                      gripper_force=0.0, error=None)
+    return state_at(kin, cfg["named_poses"]["home"])
 
 
 def test_a_near_pose_is_reached_and_a_far_one_is_not(cfg):
@@ -97,15 +102,10 @@ def test_a_reachable_grasp_keeps_the_orientation_grasp_target_picks(cfg):
     assert np.allclose(T, T0)
 
 
-def _at(kin, q):
-    return RobotState(stamp=0.0, q=q, dq=np.zeros(7), T_base_ee=kin.fk(q), gripper_width=0.02,
-                      gripper_force=40.0, error=None)
-
-
 def test_a_pull_that_stalls_at_the_wrist_limit_turns_the_hand_toward_the_middle(cfg):
     kin = Kinematics.from_config(cfg)
     servo, p = ServoParams.from_config(cfg), ReachParams.from_config(cfg)
-    state = _at(kin, GRASPED_Q)
+    state = state_at(kin, GRASPED_Q, gripper_width=0.02, gripper_force=40.0)  # holding the banana
     T_now = kin.fk(GRASPED_Q)
     straight = retreat_pose(T_now, 0.12)
     stalled = rollout(kin, state, [straight], servo, p)
@@ -126,7 +126,7 @@ def test_a_pull_that_stalls_at_the_wrist_limit_turns_the_hand_toward_the_middle(
 
 def test_the_motion_adapter_plans_the_retreat_only_with_the_reach_check(cfg):
     kin = Kinematics.from_config(cfg)
-    state = _at(kin, GRASPED_Q)
+    state = state_at(kin, GRASPED_Q, gripper_width=0.02, gripper_force=40.0)  # holding the banana
     assert ControlMotion(cfg, 0.01).retreat_target(state, 0.12)[1] == pytest.approx(-0.2)
     off = ControlMotion(load_config("robot", ["grasp.reach_check.enabled=false"]), 0.01)
     T, roll = off.retreat_target(state, 0.12)

@@ -55,7 +55,6 @@ def build_spec(robot_cfg: dict, camera_cfg: dict, sim_cfg: dict, scenario: dict,
     spec.option.gravity = list(phys["gravity"])
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
     spec.option.impratio = float(phys.get("impratio", 1.0))
-    spec.option.noslip_iterations = int(phys.get("noslip_iterations", 0))
     cam = sim_cfg["camera"]
     spec.visual.map.znear = float(cam["znear"])
     spec.visual.map.zfar = float(cam["zfar"])

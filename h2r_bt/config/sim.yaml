@@ -12,9 +12,6 @@ physics:
   # At 1 a round fruit squeezed between the finger pads crept out of them under the small push
   # of the fingers' second contact (plum: 11 mm in 0.5 s, "closed on nothing").
   impratio: 10.0
-  # Iterations of MuJoCo's no-slip solver after the main one (0: off): with soft contacts a fruit
-  # held between the pads still crept out of them on the way to the bin (lemon, strawberry, plum).
-  noslip_iterations: 5
 
 robot:
   # Start configuration: initial_q (7 joint angles, rad) or, when null, robot.yaml

@@ -81,6 +81,22 @@ def add_body_static(spec: mujoco.MjSpec, h: dict, prefix: str, stand: dict, floo
                   pos=[0, s * (half_w + 0.01), sh - 0.03 - arm / 2])
 
 
+def phalanges(length: float) -> tuple[float, float]:
+    """A finger's two phalanx lengths (proximal, distal) for its total ``length``."""
+    return 0.55 * length, 0.45 * length
+
+
+def finger_base(h: dict, name: str, side: str) -> list:
+    """Where finger ``name``'s first joint sits in the palm frame (x along the fingers, z out of
+    the palm; the right hand's thumb at -y)."""
+    pl, pb, pt = float(h["palm_length"]), float(h["hand_breadth"]), float(h["palm_thickness"])
+    across = float(h["fingers"][name][2])
+    thumb_side = -1.0 if side == "r" else 1.0
+    if name == "thumb":
+        return [-pl * 0.15, thumb_side * pb / 2 * across, -pt * 0.2]
+    return [pl / 2, thumb_side * pb / 2 * across, 0.0]
+
+
 def add_arms(spec: mujoco.MjSpec, h: dict) -> None:
     """Upper arm, forearm and palm of both arms as mocap bodies; five two-phalanx fingers each."""
     G = mujoco.mjtGeom
@@ -99,14 +115,11 @@ def add_arms(spec: mujoco.MjSpec, h: dict) -> None:
         _geom(palm, f"human_{side}_palm", G.mjGEOM_BOX, [pl / 2, pb / 2, pt / 2], skin)
         thumb_side = -1.0 if side == "r" else 1.0  # right hand: thumb at -y (see module doc)
         for name in FINGERS:
-            length, radius, across = (float(v) for v in h["fingers"][name])
-            l1, l2 = 0.55 * length, 0.45 * length
-            if name == "thumb":
-                base = [-pl * 0.15, thumb_side * pb / 2 * across, -pt * 0.2]
-                yaw = thumb_side * 0.9  # the thumb points forward and out of the palm's side
-            else:
-                base = [pl / 2, thumb_side * pb / 2 * across, 0]
-                yaw = 0.0
+            length, radius, _ = (float(v) for v in h["fingers"][name])
+            l1, l2 = phalanges(length)
+            base = finger_base(h, name, side)
+            # the thumb points forward and out of the palm's side
+            yaw = thumb_side * 0.9 if name == "thumb" else 0.0
             quat = [math.cos(yaw / 2), 0, 0, math.sin(yaw / 2)]
             b1 = palm.add_body(name=f"human_{side}_{name}1", pos=base, quat=quat, gravcomp=1)
             b1.add_joint(name=f"human_{side}_{name}1", type=mujoco.mjtJoint.mjJNT_HINGE,
@@ -207,10 +220,9 @@ def fingertip_pinch(h: dict, P: np.ndarray, xH: np.ndarray, hx: float, hz: float
     fingers curled into the palm. The front and both sides stay free for the gripper (the
     palm-over-the-edge pinch of boxes put four fingers beside such an object, where the
     gripper's fingers close)."""
-    pl, pb = float(h["palm_length"]), float(h["hand_breadth"])
-    length, radius, across = (float(v) for v in h["fingers"]["index"])
+    length, radius, _ = (float(v) for v in h["fingers"]["index"])
     mcp, pip = FINGER_POSTURES["fingertips"]["index"]
-    l1, l2 = 0.55 * length, 0.45 * length
+    l1, l2 = phalanges(length)
     # The index tip relative to its base (along the fingers, and down out of the palm) in this posture.
     ahead = l1 * math.cos(mcp) + l2 * math.cos(mcp + pip)
     below = l1 * math.sin(mcp) + l2 * math.sin(mcp + pip)
@@ -221,11 +233,10 @@ def fingertip_pinch(h: dict, P: np.ndarray, xH: np.ndarray, hx: float, hz: float
     normal /= np.linalg.norm(normal)
     tip = P + xH * (math.sin(back) * hx + radius * normal[0]) + Z * (math.cos(back) * hz + radius * normal[1])
     R = frame_from_axes(-xH, -Z)  # fingers toward the robot, palm down
-    thumb_side = -1.0 if hand == "r" else 1.0
     base = tip + xH * ahead + Z * below  # the index's base on the palm's front edge
-    # Palm centre: half a palm behind the finger bases, shifted across so the index is over
-    # the object's middle.
-    pos = base + xH * (pl / 2) - R[:, 1] * (thumb_side * pb / 2 * across)
+    # Palm centre: the index base's offset in the palm frame taken back (so the index is over
+    # the object's middle).
+    pos = base - R @ np.asarray(finger_base(h, "index", hand))
     return HandPose(hand, pos, R, "fingertips")
 
 
